@@ -1,0 +1,44 @@
+# mjcrowd — one entry point for users and CI. `make help` lists the targets.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+PY := $(BIN)/python
+OUT ?= outputs
+WORKERS ?= 2
+
+.PHONY: help install test eval bench clean
+
+help:
+	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
+	@echo "make test      run the test suite (installs first if needed)"
+	@echo "make eval      ORCA baseline, 500 test cases, 5 and 10 humans -> $(OUT)/eval/"
+	@echo "make bench     throughput benchmarks (prints steps/s)"
+
+$(BIN)/activate:
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+# The stamp re-runs the install when pyproject.toml changes.
+$(VENV)/.installed: pyproject.toml | $(BIN)/activate
+	# torch==2.13.0 resolves to the local CPU build on the project's machines.
+	$(PY) -m pip install --quiet -e ".[test]"
+	# pyrvo declares a dependency (ir-sim) that it never imports.
+	$(PY) -m pip install --quiet --no-deps pyrvo==0.4.3
+	touch $@
+
+install: $(VENV)/.installed
+
+test: install
+	$(PY) -m pytest tests
+
+eval: install
+	$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans 5 --cases 500 --split test \
+		--world holonomic --workers $(WORKERS) --out $(OUT)/eval/orca_holonomic_h5
+	$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans 10 --cases 500 --split test \
+		--world holonomic --workers $(WORKERS) --out $(OUT)/eval/orca_holonomic_h10
+
+bench: install
+	$(PY) benchmarks/env_throughput.py
+
+clean:
+	rm -rf $(OUT) .pytest_cache

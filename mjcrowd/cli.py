@@ -1,0 +1,86 @@
+"""The ``mjcrowd`` command: ``mjcrowd eval ...``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from mjcrowd.config import COLLISION_CHECKS, REWARDS, SCENARIOS, WORLDS
+
+
+def _add_env_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--humans", type=int, default=5, help="number of humans (default 5)")
+    parser.add_argument("--scenario", default="circle_crossing", choices=SCENARIOS)
+    parser.add_argument("--world", default="holonomic", help=f"one of {', '.join(WORLDS)}")
+    parser.add_argument("--robot-visible", action="store_true", help="humans see and avoid the robot")
+    parser.add_argument("--reward", default="paper", choices=REWARDS)
+    parser.add_argument("--time-limit", type=float, default=24.0, help="seconds (default 24, = CrowdNav's 25)")
+    parser.add_argument("--history-len", type=int, default=3)
+    parser.add_argument("--collision-check", default="continuous", choices=COLLISION_CHECKS)
+
+
+def _env_kwargs(args) -> dict:
+    return {
+        "n_humans": args.humans,
+        "scenario": args.scenario,
+        "world": args.world,
+        "robot_visible": args.robot_visible,
+        "reward": args.reward,
+        "time_limit": args.time_limit,
+        "history_len": args.history_len,
+        "collision_check": args.collision_check,
+    }
+
+
+def _policy_kwargs(args) -> dict:
+    if args.policy == "orca":
+        return {"safety_space": args.safety_space}
+    return {}
+
+
+def _cmd_eval(args) -> int:
+    from mjcrowd.eval import EvalSpec, case_seeds, evaluate
+    from mjcrowd.metrics import format_table
+
+    seeds = case_seeds(args.split, args.cases, args.seed_start)
+    spec = EvalSpec(policy=args.policy, policy_kwargs=_policy_kwargs(args), env_kwargs=_env_kwargs(args))
+    _, summary = evaluate(spec, seeds, out_dir=args.out, workers=args.workers, progress=not args.quiet)
+    source = f"seeds {seeds[0]}-{seeds[-1]}" if args.seed_start is not None else f"{args.split} split"
+    label = f"{args.policy} ({args.world}, {args.humans} humans, {len(seeds)} cases, {source})"
+    print(format_table([(label, summary)]))
+    if args.out:
+        print(f"wrote {os.path.join(args.out, 'episodes.jsonl')} and summary.json")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mjcrowd", description="Robot navigation in crowds: benchmark CLI.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    ev = sub.add_parser("eval", help="evaluate a policy on the CrowdNav test cases")
+    ev.add_argument("--policy", required=True, help="policy name (orca, straight)")
+    ev.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
+    ev.add_argument("--cases", type=int, default=500)
+    ev.add_argument("--split", default="test", help="val (seeds 0-99), test (1000-1499) or train (2000+)")
+    ev.add_argument("--seed-start", type=int, default=None, help="evaluate seeds S..S+cases-1 instead of a split")
+    ev.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ev.add_argument("--out", default=None, help="directory for episodes.jsonl and summary.json")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_env_arguments(ev)
+    ev.set_defaults(func=_cmd_eval)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"mjcrowd: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

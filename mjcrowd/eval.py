@@ -1,0 +1,161 @@
+"""Evaluate a policy on a range of cases, in parallel, with results on disk.
+
+Each finished episode is appended to ``episodes.jsonl`` at once, so an
+interrupted evaluation keeps what it did; run it again with the same
+arguments and it resumes, playing only the cases not yet on file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import multiprocessing
+import os
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from mjcrowd.config import SPLIT_SEED_START, SPLIT_SIZE, EnvConfig
+from mjcrowd.metrics import EpisodeRecord, summarize
+from mjcrowd.policies import make_policy
+from mjcrowd.rollout import run_episode
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalSpec:
+    """What to evaluate: a policy (by name and arguments) in an env config."""
+
+    policy: str
+    policy_kwargs: dict
+    env_kwargs: dict
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def case_seeds(split: str | None, cases: int, seed_start: int | None = None) -> list[int]:
+    """Seeds of ``cases`` consecutive cases: from a split or from ``seed_start``."""
+    if cases < 1:
+        raise ValueError(f"cases must be >= 1, got {cases}")
+    if seed_start is None:
+        if split not in SPLIT_SEED_START:
+            raise ValueError(f"unknown split {split!r}; choose one of {', '.join(SPLIT_SEED_START)}")
+        size = SPLIT_SIZE.get(split)
+        if size is not None and cases > size:
+            raise ValueError(f"the {split} split has {size} cases, {cases} requested")
+        seed_start = SPLIT_SEED_START[split]
+    if seed_start < 0:
+        raise ValueError(f"seed_start must be >= 0, got {seed_start}")
+    return list(range(seed_start, seed_start + cases))
+
+
+# Worker state: each process builds its env and policy once.
+_worker = {}
+
+
+def _init_worker(spec: EvalSpec) -> None:
+    torch = sys.modules.get("torch")
+    if torch is not None:  # two workers on two cores: one thread each
+        torch.set_num_threads(1)
+    _worker.clear()
+    _worker["env"] = _make_env(spec)
+    _worker["policy"] = make_policy(spec.policy, **spec.policy_kwargs)
+
+
+def _make_env(spec: EvalSpec):
+    from mjcrowd.env import CrowdNavEnv
+
+    return CrowdNavEnv(**spec.env_kwargs)
+
+
+def _run_case(task: tuple[int, int]) -> EpisodeRecord:
+    case, seed = task
+    return run_episode(_worker["env"], _worker["policy"], seed, case)
+
+
+def _load_done(path: Path, spec: EvalSpec) -> dict[int, EpisodeRecord]:
+    """Episodes already on file for the same spec (resuming)."""
+    meta = path.parent / "spec.json"
+    if not path.exists() or not meta.exists():
+        return {}
+    if json.loads(meta.read_text()) != spec.to_json():
+        return {}
+    done = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            try:
+                record = EpisodeRecord.from_json(json.loads(line))
+            except (json.JSONDecodeError, TypeError):
+                continue  # a line cut short by an interruption
+            done[record.seed] = record
+    return done
+
+
+def evaluate(
+    spec: EvalSpec,
+    seeds: list[int],
+    out_dir: str | Path | None = None,
+    workers: int = 1,
+    progress: bool = True,
+) -> tuple[list[EpisodeRecord], dict]:
+    """Play every seed; returns the records (in seed order) and their summary.
+
+    With ``out_dir``, writes ``episodes.jsonl``, ``spec.json`` and
+    ``summary.json`` there, resuming from an earlier partial run of the same
+    spec. Results do not depend on ``workers``.
+    """
+    # Fail on a bad config or policy name here, not inside a worker.
+    EnvConfig(**spec.env_kwargs)
+    make_policy(spec.policy, **spec.policy_kwargs)
+    done: dict[int, EpisodeRecord] = {}
+    sink = None
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        episodes_path = out / "episodes.jsonl"
+        done = {s: r for s, r in _load_done(episodes_path, spec).items() if s in set(seeds)}
+        (out / "spec.json").write_text(json.dumps(spec.to_json(), indent=2))
+        # Rewrite what is kept (drops a torn last line), then append.
+        with open(episodes_path, "w") as f:
+            for record in done.values():
+                f.write(json.dumps(record.to_json()) + "\n")
+        sink = open(episodes_path, "a")
+    index = {seed: case for case, seed in enumerate(seeds)}
+    todo = [(index[s], s) for s in seeds if s not in done]
+    bar = tqdm(total=len(seeds), initial=len(done), desc=f"{spec.policy}", unit="ep",
+               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+    try:
+        for record in _map(spec, todo, workers):
+            done[record.seed] = record
+            if sink is not None:
+                sink.write(json.dumps(record.to_json()) + "\n")
+                sink.flush()
+            bar.update(1)
+    finally:
+        bar.close()
+        if sink is not None:
+            sink.close()
+    records = [dataclasses.replace(done[s], case=index[s]) for s in seeds]
+    summary = summarize(records)
+    if out_dir is not None:
+        payload = {"spec": spec.to_json(), "seeds": [seeds[0], seeds[-1]], **summary}
+        tmp = Path(out_dir) / "summary.json.tmp"
+        tmp.write_text(json.dumps(payload, indent=2))
+        os.replace(tmp, Path(out_dir) / "summary.json")
+    return records, summary
+
+
+def _map(spec: EvalSpec, tasks, workers: int):
+    if not tasks:
+        return
+    if workers <= 1:
+        _init_worker(spec)
+        for task in tasks:
+            yield _run_case(task)
+        return
+    # Fork keeps start-up cheap; every worker builds its own env and policy.
+    context = multiprocessing.get_context("fork")
+    with context.Pool(workers, initializer=_init_worker, initargs=(spec,)) as pool:
+        chunk = max(1, min(8, len(tasks) // (4 * workers)))
+        yield from pool.imap_unordered(_run_case, tasks, chunksize=chunk)

@@ -1,0 +1,61 @@
+"""Run one episode of a policy in an env and record it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjcrowd.metrics import EpisodeRecord
+from mjcrowd.observation import POS_X, POS_Y
+from mjcrowd.policies.base import Policy
+
+
+def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list | None = None) -> EpisodeRecord:
+    """Play the case drawn from ``seed`` to its end.
+
+    The policy's random stream is seeded from the case seed, so an episode's
+    result does not depend on which worker ran it or in what order. When
+    ``trajectory`` is a list, each step's world state is appended to it.
+    """
+    observation, _ = env.reset(seed=seed)
+    policy.reset(np.random.default_rng(seed))
+    world = env.unwrapped.world
+    if trajectory is not None:
+        trajectory.append((world.state, None))
+    human_starts = env.unwrapped.scenario.human_starts.tolist()
+    steps = discomfort_steps = human_collisions = 0
+    gap_sum = path = total_reward = 0.0
+    min_gap = math.inf
+    position = observation["robot"][-1, POS_X:POS_Y + 1].copy()
+    while True:
+        action = policy.act(observation)
+        observation, reward, terminated, truncated, info = env.step(action)
+        steps += 1
+        total_reward += reward
+        new_position = observation["robot"][-1, POS_X:POS_Y + 1]
+        path += math.hypot(*(new_position - position))
+        position = new_position.copy()
+        min_gap = min(min_gap, info["d_min"])
+        human_collisions += info["human_collisions"]
+        if info["discomfort"]:
+            discomfort_steps += 1
+            gap_sum += info["d_min"]
+        if trajectory is not None:
+            trajectory.append((world.state, np.asarray(action, dtype=float)))
+        if terminated or truncated:
+            break
+    return EpisodeRecord(
+        case=case,
+        seed=seed,
+        outcome=info["event"],
+        nav_time=info["time"],
+        steps=steps,
+        discomfort_steps=discomfort_steps,
+        discomfort_gap_sum=gap_sum,
+        min_gap=min_gap,
+        path_length=path,
+        human_collisions=human_collisions,
+        return_=total_reward,
+        human_starts=human_starts,
+    )
