@@ -1,0 +1,113 @@
+"""Step response of the PID tracking layer on the MuJoCo SCOUT-MINI-like base.
+
+Drives the robot from rest to a point 1 m ahead, 1 m behind and 1 m to the
+left, prints rise time (10 -> 90 % of the distance), settling time (inside
+2 cm for good), overshoot and final error, and saves docs/step_response.png.
+
+    python benchmarks/step_response.py [--duration 4] [--out docs/step_response.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mjcrowd.control import TrackingConfig, TrackingController, yaw_from_quat  # noqa: E402
+from mjcrowd.robots import scout_mini_constants as scout  # noqa: E402
+
+TARGETS = {"1 m ahead": (1.0, 0.0), "1 m behind": (-1.0, 0.0), "1 m left": (0.0, 1.0)}
+SETTLE_BAND = 0.02  # m
+
+
+def simulate(target, duration: float, config: TrackingConfig) -> dict[str, np.ndarray]:
+    model = mujoco.MjModel.from_xml_path(str(scout.SCENE_XML_PATH))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(scout.HOME_KEYFRAME).id)
+    mujoco.mj_forward(model, data)
+    controller = TrackingController(config)
+    substeps = round(config.dt / model.opt.timestep)
+    rows = []
+    for _ in range(round(duration / config.dt)):
+        x, y = data.sensor(scout.POS_SENSOR).data[:2]
+        yaw = yaw_from_quat(data.sensor(scout.QUAT_SENSOR).data)
+        twist = (data.sensor(scout.LINVEL_SENSOR).data[0], data.sensor(scout.ANGVEL_SENSOR).data[2])
+        data.ctrl[:] = controller.wheel_speeds((x, y, yaw), twist, target)
+        v_command, omega_command = controller.point.last_command
+        rows.append((data.time, x, y, yaw, *twist, v_command, omega_command))
+        mujoco.mj_step(model, data, substeps)
+    t, x, y, yaw, v, omega, v_cmd, omega_cmd = np.array(rows).T
+    return dict(t=t, x=x, y=y, yaw=yaw, v=v, omega=omega, v_cmd=v_cmd, omega_cmd=omega_cmd)
+
+
+def settling_time(t: np.ndarray, error: np.ndarray, band: float) -> float:
+    """First time from which the error stays inside the band (inf: never)."""
+    outside = np.nonzero(error >= band)[0]
+    if len(outside) == 0:
+        return float(t[0])
+    if outside[-1] == len(t) - 1:
+        return math.inf
+    return float(t[outside[-1] + 1])
+
+
+def step_metrics(log: dict[str, np.ndarray], target) -> dict[str, float]:
+    start = math.hypot(target[0], target[1])
+    error = np.hypot(log["x"] - target[0], log["y"] - target[1])
+    progress = 1.0 - error / start
+    t = log["t"]
+    rise = t[np.argmax(progress >= 0.9)] - t[np.argmax(progress >= 0.1)]
+    settle = settling_time(t, error, SETTLE_BAND)
+    along = (log["x"] * target[0] + log["y"] * target[1]) / start
+    return dict(rise_s=rise, settle_s=settle, overshoot_m=max(0.0, along.max() - start), final_error_m=error[-1])
+
+
+def plot(logs: dict[str, dict], out: Path) -> None:
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    for (name, log), color in zip(logs.items(), ("C0", "C1", "C2")):
+        target = TARGETS[name]
+        error = np.hypot(log["x"] - target[0], log["y"] - target[1])
+        axes[0].plot(log["t"], error, color=color, label=name)
+        axes[1].plot(log["t"], log["v"], color=color)
+        axes[1].plot(log["t"], log["v_cmd"], color=color, ls="--", lw=0.8)
+        axes[2].plot(log["t"], log["omega"], color=color)
+        axes[2].plot(log["t"], log["omega_cmd"], color=color, ls="--", lw=0.8)
+    axes[0].axhline(SETTLE_BAND, color="grey", lw=0.8, ls=":")
+    axes[0].set_ylabel("distance to point (m)")
+    axes[0].legend()
+    axes[1].set_ylabel("v (m/s)\nsolid measured, dashed command")
+    axes[2].set_ylabel("ω (rad/s)")
+    axes[2].set_xlabel("time (s)")
+    fig.suptitle("PID tracking layer, SCOUT-MINI-like base in MuJoCo")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=4.0, help="seconds simulated per target")
+    parser.add_argument("--out", type=Path, default=Path("docs/step_response.png"))
+    args = parser.parse_args()
+    config = TrackingConfig()
+    logs = {name: simulate(target, args.duration, config) for name, target in TARGETS.items()}
+    print(f"control {config.control_rate_hz:g} Hz, v_max {config.v_max} m/s, settle band {SETTLE_BAND} m")
+    for name, log in logs.items():
+        m = step_metrics(log, TARGETS[name])
+        print(
+            f"{name:11s} rise {m['rise_s']:.2f} s  settle {m['settle_s']:.2f} s  "
+            f"overshoot {m['overshoot_m'] * 100:.1f} cm  final error {m['final_error_m'] * 100:.1f} cm"
+        )
+    plot(logs, args.out)
+    print(f"saved {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,266 @@
+"""MJCF assets: the SCOUT-MINI-like base and the human template.
+
+Menagerie-style checks (every scene loads and survives noisy controls with no
+MuJoCo warning), the constants module agrees with the XML, and the physical
+behaviour the benchmark relies on: straight driving, turning in place, human
+velocity tracking, and human-robot contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjcrowd.control import yaw_from_quat
+from mjcrowd.robots import human_constants as human
+from mjcrowd.robots import scout_mini_constants as scout
+
+# Contact distance along x between a human centre and the robot centre when
+# the human touches the chassis box from behind (chassis half length 0.29 m).
+CHASSIS_HALF_LENGTH = 0.29
+
+
+def add_human(spec: mujoco.MjSpec, name: str, x: float, y: float) -> None:
+    """Attach one copy of the human template at (x, y); names get prefix name/."""
+    template = mujoco.MjSpec.from_file(str(human.XML_PATH))
+    frame = spec.worldbody.add_frame(pos=[x, y, 0.0])
+    frame.attach_body(template.body(human.BODY), f"{name}/", "")
+
+
+def robot_scene(humans: dict[str, tuple[float, float]] | None = None, wall_x: float | None = None):
+    """scout_mini scene.xml plus humans and, optionally, a fixed wall at x = wall_x."""
+    spec = mujoco.MjSpec.from_file(str(scout.SCENE_XML_PATH))
+    for name, (x, y) in (humans or {}).items():
+        add_human(spec, name, x, y)
+    if wall_x is not None:
+        # Same masks as a human, so it stops the chassis but not the wheels on the floor.
+        spec.worldbody.add_geom(
+            name="wall",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.05, 1.0, 0.5],
+            pos=[wall_x + 0.05, 0.0, 0.5],
+            contype=2,
+            conaffinity=4,
+        )
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(scout.HOME_KEYFRAME).id)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def warnings(data: mujoco.MjData) -> dict[str, int]:
+    return {
+        mujoco.mjtWarning(i).name: data.warning[i].number
+        for i in range(len(data.warning))
+        if data.warning[i].number
+    }
+
+
+def robot_twist(data: mujoco.MjData) -> tuple[float, float]:
+    return data.sensor(scout.LINVEL_SENSOR).data[0], data.sensor(scout.ANGVEL_SENSOR).data[2]
+
+
+def human_state(model, data, name: str) -> tuple[float, float]:
+    """(x, vx) of a human, x relative to the frame it was attached at."""
+    joint = model.joint(f"{name}/{human.JOINTS[0]}")
+    return data.qpos[joint.qposadr[0]], data.qvel[joint.dofadr[0]]
+
+
+SCENES = {
+    "scout_mini": lambda: robot_scene(),
+    "scout_mini_and_humans": lambda: robot_scene({"human_0": (-1.0, 0.0), "human_1": (0.0, 1.0)}),
+}
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_scene_steps_one_second_under_noisy_controls(scene):
+    model, data = SCENES[scene]()
+    rng = np.random.default_rng(0)
+    low, high = model.actuator_ctrlrange.T
+    for _ in range(round(1.0 / model.opt.timestep)):
+        data.ctrl[:] = rng.uniform(low, high)
+        mujoco.mj_step(model, data)
+    assert warnings(data) == {}
+    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+
+
+def test_constants_match_the_model():
+    model = mujoco.MjModel.from_xml_path(str(scout.XML_PATH))
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.body(scout.ROOT_BODY).subtreemass[0] == pytest.approx(scout.MASS)
+    centres = np.array([model.body(name).pos[:2] for name in scout.WHEELS])
+    assert np.ptp(centres[:, 0]) == pytest.approx(scout.WHEELBASE)
+    assert np.ptp(centres[:, 1]) == pytest.approx(scout.TRACK)
+    assert all(model.body(name).pos[1] > 0 for name in scout.LEFT_WHEELS)
+    assert all(model.body(name).pos[1] < 0 for name in scout.RIGHT_WHEELS)
+    for name in scout.WHEELS:
+        assert model.geom(f"{name}_collision").size[0] == pytest.approx(scout.WHEEL_RADIUS)
+    assert [model.actuator(i).name for i in range(model.nu)] == list(scout.WHEEL_ACTUATORS)
+    assert [model.joint(model.actuator(i).trnid[0]).name for i in range(model.nu)] == list(scout.WHEEL_JOINTS)
+    np.testing.assert_allclose(model.actuator_ctrlrange, [[-scout.WHEEL_SPEED_MAX, scout.WHEEL_SPEED_MAX]] * 4)
+    np.testing.assert_allclose(model.actuator_forcerange, [[-scout.WHEEL_TORQUE_MAX, scout.WHEEL_TORQUE_MAX]] * 4)
+    for sensor in (scout.POS_SENSOR, scout.QUAT_SENSOR, scout.LINVEL_SENSOR, scout.ANGVEL_SENSOR):
+        model.sensor(sensor)  # raises KeyError when missing
+    model.site(scout.CHASSIS_SITE), model.camera(scout.CHASE_CAMERA), model.joint(scout.ROOT_JOINT)
+    # Overall envelope: the chassis box fits inside the manual's footprint and height.
+    half = model.geom(scout.CHASSIS_GEOM).size
+    top = model.body(scout.ROOT_BODY).pos[2] + model.geom(scout.CHASSIS_GEOM).pos[2] + half[2]
+    assert 2 * half[0] <= scout.FOOTPRINT[0] and 2 * half[1] <= scout.FOOTPRINT[1]
+    assert top == pytest.approx(scout.HEIGHT, abs=1e-3)
+    mujoco.MjModel.from_xml_path(str(scout.SCENE_XML_PATH)).camera(scout.TOP_DOWN_CAMERA)
+
+
+def test_human_constants_match_the_template():
+    model = mujoco.MjModel.from_xml_path(str(human.XML_PATH))
+    geom = model.geom(human.COLLISION_GEOM)
+    assert geom.size[0] == pytest.approx(human.RADIUS)
+    assert 2 * geom.size[1] == pytest.approx(human.HEIGHT)
+    assert model.body(human.BODY).subtreemass[0] == pytest.approx(human.MASS)
+    assert [model.actuator(i).name for i in range(model.nu)] == list(human.ACTUATORS)
+    assert [model.joint(i).name for i in range(model.njnt)] == list(human.JOINTS)
+    np.testing.assert_allclose(model.actuator_gainprm[:, 0], human.VELOCITY_GAIN)
+    np.testing.assert_allclose(model.actuator_forcerange, [[-human.FORCE_MAX, human.FORCE_MAX]] * 2)
+    model.site(human.SITE)
+
+
+@pytest.mark.filterwarnings("ignore:.*DISPLAY:UserWarning")  # dm_control probes GLFW on import
+def test_composes_with_dm_control_mjcf():
+    """The README recipe: drop the model's free joint, put one on the attachment frame."""
+    from dm_control import mjcf
+
+    arena = mjcf.from_path(str(scout.SCENE_XML_PATH))
+    robot_placeholder = arena.find("joint", scout.ROOT_JOINT)
+    assert robot_placeholder is not None  # the standalone scene keeps its free joint
+    world = mjcf.RootElement(model="world")
+    world.worldbody.add("geom", name="floor", type="plane", size=[5, 5, 0.1])
+    robot = mjcf.from_path(str(scout.XML_PATH))
+    robot.find("joint", scout.ROOT_JOINT).remove()
+    world.worldbody.attach(robot).add("freejoint")
+    physics = mjcf.Physics.from_mjcf_model(world)
+    assert physics.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # merged from the robot
+    physics.data.ctrl[:] = 12.5
+    physics.step(100)
+    assert physics.named.data.qvel[0] > 0.5
+    assert f"{scout.XML_PATH.stem}/{scout.WHEELS[0]}" in physics.named.data.ctrl.axes.row.names
+
+
+def drive_open_loop(model, data, left, right, duration, noise=0.0, rng=None) -> np.ndarray:
+    """Constant wheel commands, each perturbed by `noise` (relative, Gaussian) every
+    physics step. Rows (t, x, y, yaw, v, ω), one per physics step."""
+    nominal = np.array([left, right, left, right])
+    rows = []
+    for _ in range(round(duration / model.opt.timestep)):
+        data.ctrl[:4] = nominal * (1.0 + noise * rng.standard_normal(4)) if noise else nominal
+        mujoco.mj_step(model, data)
+        x, y = data.sensor(scout.POS_SENSOR).data[:2]
+        rows.append((data.time, x, y, yaw_from_quat(data.sensor(scout.QUAT_SENSOR).data), *robot_twist(data)))
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.02], ids=["exact", "2%_wheel_noise"])
+def test_straight_line_open_loop(noise):
+    """1 m/s on all wheels: speed within 3 % after 1 s, drift < 2 cm per metre."""
+    model, data = robot_scene()
+    wheel_speed = 1.0 / scout.WHEEL_RADIUS
+    rng = np.random.default_rng(0)
+    log = drive_open_loop(model, data, wheel_speed, wheel_speed, duration=4.0, noise=noise, rng=rng)
+    steady = log[log[:, 0] >= 1.0]
+    speed = np.diff(steady[:, 1]) / np.diff(steady[:, 0])
+    assert np.mean(speed) == pytest.approx(1.0, rel=0.03)
+    travelled = log[-1, 1] - log[0, 1]
+    assert travelled > 3.5
+    assert abs(log[-1, 2]) / travelled < 0.02
+    assert np.max(np.abs(log[:, 3])) < 0.02  # heading stays put
+    assert warnings(data) == {}
+
+
+def test_turn_in_place_open_loop():
+    """Opposite wheel speeds for 1 rad/s with the effective track: the base spins on the spot."""
+    model, data = robot_scene()
+    omega = 1.0
+    rim = 0.5 * scout.EFFECTIVE_TRACK * omega / scout.WHEEL_RADIUS
+    log = drive_open_loop(model, data, -rim, rim, duration=3.0)
+    steady = log[log[:, 0] >= 1.0]
+    achieved = np.mean(steady[:, 5])
+    # EFFECTIVE_TRACK is calibrated: open loop lands within 25 % of the command.
+    assert achieved == pytest.approx(omega, rel=0.25)
+    yaw_travel = np.sum(np.abs(np.diff(np.unwrap(log[:, 3]))))
+    assert yaw_travel > 2.0
+    assert np.max(np.hypot(log[:, 1], log[:, 2])) < 0.02
+    assert warnings(data) == {}
+
+
+def human_step_response(command: float, duration: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    model, data = robot_scene({"human_0": (-3.0, 3.0)})  # far from the robot
+    data.ctrl[4] = command
+    times, speeds = [], []
+    for _ in range(round(duration / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        times.append(data.time)
+        speeds.append(human_state(model, data, "human_0")[1])
+    return np.array(times), np.array(speeds)
+
+
+def test_human_tracks_small_velocity_changes_with_a_0_1_s_lag():
+    """Below the force limit (700 N/(m/s) · 0.3 m/s < 300 N): first order, τ = 70 / 700."""
+    times, speeds = human_step_response(0.3)
+    time_constant = times[int(np.argmax(speeds >= 0.3 * (1.0 - math.exp(-1.0))))]
+    assert time_constant == pytest.approx(0.1, abs=0.01)
+    assert speeds[-1] == pytest.approx(0.3, abs=0.01)
+
+
+def test_human_reaches_a_new_orca_velocity_within_one_control_step():
+    """A 1 m/s change saturates the 300 N limit (4.3 m/s²) first: 63 % at ≈ 0.15 s, > 80 % at 0.25 s."""
+    times, speeds = human_step_response(1.0)
+    assert speeds[int(np.searchsorted(times, 0.25))] > 0.8
+    assert speeds[-1] == pytest.approx(1.0, abs=0.02)
+
+
+def push_into_robot(wall_x: float | None, duration: float = 3.0):
+    """A human starting 1.5 m behind the stopped robot, commanded +1 m/s.
+
+    Returns rows (t, human x, human vx, robot x, robot vx), the x gap between
+    the human's surface and the chassis' rear face.
+    """
+    start = -1.5
+    model, data = robot_scene({"human_0": (start, 0.0)}, wall_x=wall_x)
+    data.ctrl[:4] = 0.0  # wheels held at zero speed
+    data.ctrl[4] = 1.0
+    rows = []
+    for _ in range(round(duration / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        hx, hv = human_state(model, data, "human_0")
+        rows.append((data.time, start + hx, hv, data.qpos[0], data.qvel[0]))
+    log = np.array(rows)
+    gap = (log[:, 3] - CHASSIS_HALF_LENGTH) - (log[:, 1] + human.RADIUS)
+    assert warnings(data) == {}
+    return log, gap
+
+
+def test_human_is_stopped_by_a_blocked_robot():
+    """Robot backed by a wall: the human's contact stops it, it never passes through."""
+    log, gap = push_into_robot(wall_x=0.35)
+    assert np.min(gap) > -0.01  # at most 1 cm of soft-contact penetration
+    assert abs(log[-1, 2]) < 0.05  # the human has stopped
+    assert abs(log[-1, 3]) < 0.08  # the robot did not go through the wall either
+
+
+def test_human_pushes_a_free_robot_without_passing_through():
+    """Free stopped robot: 300 N of human beats ≈ 180 N of wheel friction (0.8 · 23 kg · g).
+
+    The human is stopped *relative to the robot* (no pass-through, closing speed
+    ≈ 0 after contact) and shoves it along: momentum goes into the robot.
+    """
+    log, gap = push_into_robot(wall_x=None)
+    assert np.min(gap) > -0.01
+    contact = int(np.argmax(gap < 0.005))
+    assert contact > 0
+    after = slice(contact + 100, None)  # from 0.2 s after first contact
+    assert np.max(log[after, 2]) < 0.85  # slowed by the contact
+    assert np.max(gap[after]) < 0.02  # stays against the robot: they move together
+    assert log[-1, 3] > 0.5  # the robot was pushed
