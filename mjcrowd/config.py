@@ -10,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from mjcrowd.control import TrackingConfig
+
 CONTROL_DT = 0.25  # s, one control step (CrowdNav time_step, paper Δt)
 DISCOMFORT_DIST = 0.2  # m, surface gap under which a human is uncomfortable
 
@@ -126,6 +128,10 @@ WORLDS = ("holonomic", "mujoco")
 # in the step. "crowdnav": CrowdNav's check, which moves each human with its
 # previous velocity (kept to reproduce CrowdNav's numbers exactly).
 COLLISION_CHECKS = ("continuous", "crowdnav")
+# What ends an episode as a collision: "disc" (the benchmark discs overlap,
+# comparable across worlds), "contact" (MuJoCo geoms touch; physical worlds
+# only) or "either".
+COLLISION_SOURCES = ("disc", "contact", "either")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,15 +151,20 @@ class EnvConfig:
     time_limit: float = 24.0
     history_len: int = 3
     collision_check: str = "continuous"
+    collision_source: str = "disc"
     dt: float = CONTROL_DT
     robot: AgentConfig = AgentConfig()
     human: AgentConfig = AgentConfig()
     orca: OrcaConfig = OrcaConfig()
     circle_radius: float = 4.0
     square_width: float = 10.0
+    # Physical world only: the PID tracking layer of the robot.
+    tracking: TrackingConfig = TrackingConfig()
 
     def __post_init__(self) -> None:
         _choice("world", self.world, WORLDS)
+        _choice("collision_source", self.collision_source, COLLISION_SOURCES)
+        _require(isinstance(self.tracking, TrackingConfig), "tracking must be a mjcrowd.control.TrackingConfig")
         _choice("reward", self.reward, REWARDS)
         _choice("collision_check", self.collision_check, COLLISION_CHECKS)
         _require(isinstance(self.robot, AgentConfig), "robot must be an AgentConfig")

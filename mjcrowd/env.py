@@ -77,8 +77,10 @@ class CrowdNavEnv(gym.Env):
     ``event`` ("success", "collision", "timeout" or "running"), ``d_min``
     (smallest robot–human surface gap in the step), ``discomfort`` (d_min <
     0.2 without collision or success), ``human_collisions`` (human pairs
-    overlapping after the step; only counted), ``reward_terms``, ``time``,
-    ``case_seed``.
+    overlapping after the step; only counted), ``disc_collision`` and
+    ``contact`` (the two kinds of robot–human collision; ``collision_source``
+    picks which ends the episode, "disc" by default; the holonomic world has
+    no contacts), ``reward_terms``, ``time``, ``case_seed``.
 
     ## Starting state
     ``reset(seed=s)`` plays the case drawn from seed ``s``: test case i is
@@ -188,7 +190,13 @@ class CrowdNavEnv(gym.Env):
             gap = self._crowdnav_gap(before, displacement)
         else:
             gap = float(report.min_gap.min())
-        collided = gap < 0.0
+        disc_collision = gap < 0.0
+        if config.collision_source == "disc":
+            collided = disc_collision
+        elif config.collision_source == "contact":
+            collided = report.contact
+        else:
+            collided = disc_collision or report.contact
         goal_distance_before = _distance(before.robot_position, self._goal)
         goal_distance_after = _distance(after.robot_position, self._goal)
         succeeded = goal_distance_after < after.robot_radius
@@ -213,6 +221,8 @@ class CrowdNavEnv(gym.Env):
             "d_min": gap,
             "discomfort": not terminated and gap < DISCOMFORT_DIST,
             "human_collisions": self._count_human_overlaps(after),
+            "disc_collision": disc_collision,
+            "contact": report.contact,
             "reward_terms": terms,
             "time": after.time,
             "case_seed": self._case_seed,
