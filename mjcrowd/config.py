@@ -164,6 +164,10 @@ class EnvConfig:
     def __post_init__(self) -> None:
         _choice("world", self.world, WORLDS)
         _choice("collision_source", self.collision_source, COLLISION_SOURCES)
+        _require(
+            self.world != "holonomic" or self.collision_source == "disc",
+            f"collision_source {self.collision_source!r} needs a physical world; the holonomic world has no contacts",
+        )
         _require(isinstance(self.tracking, TrackingConfig), "tracking must be a mjcrowd.control.TrackingConfig")
         _choice("reward", self.reward, REWARDS)
         _choice("collision_check", self.collision_check, COLLISION_CHECKS)
