@@ -6,13 +6,14 @@ PY := $(BIN)/python
 OUT ?= outputs
 WORKERS ?= 2
 
-.PHONY: help install test eval bench clean
+.PHONY: help install test eval bench train clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
 	@echo "make test      run the test suite (installs first if needed)"
 	@echo "make eval      ORCA baseline, 500 test cases, 5 and 10 humans -> $(OUT)/eval/"
 	@echo "make bench     throughput benchmarks (prints steps/s)"
+	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +40,12 @@ eval: install
 
 bench: install
 	$(PY) benchmarks/env_throughput.py
+	$(PY) benchmarks/train_speed.py --humans 5
+	$(PY) benchmarks/policy_latency.py
+
+# Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
+train: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 $(ARGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -35,8 +35,15 @@ def _env_kwargs(args) -> dict:
 
 
 def _policy_kwargs(args) -> dict:
+    from mjcrowd.policies import TRAINED
+
     if args.policy == "orca":
         return {"safety_space": args.safety_space}
+    if args.policy in TRAINED:
+        kwargs = {"n_humans": args.humans, "checkpoint": args.checkpoint}
+        if args.deterministic:
+            kwargs["deterministic"] = True
+        return kwargs
     return {}
 
 
@@ -60,8 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     ev = sub.add_parser("eval", help="evaluate a policy on the CrowdNav test cases")
-    ev.add_argument("--policy", required=True, help="policy name (orca, straight)")
+    ev.add_argument("--policy", required=True, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
     ev.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
+    ev.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
+    ev.add_argument("--deterministic", action="store_true", help="trained policies: the actor's mean action")
     ev.add_argument("--cases", type=int, default=500)
     ev.add_argument("--split", default="test", help="val (seeds 0-99), test (1000-1499) or train (2000+)")
     ev.add_argument("--seed-start", type=int, default=None, help="evaluate seeds S..S+cases-1 instead of a split")

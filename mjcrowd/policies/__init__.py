@@ -1,4 +1,6 @@
-"""Policies by name. ``make_policy("orca", safety_space=0.15)``."""
+"""Policies by name. ``make_policy("orca", safety_space=0.15)``,
+``make_policy("sh-sacgnn", n_humans=5)`` (the shipped checkpoint) or
+``make_policy("sh-sacgnn", checkpoint="runs/x/best.pt")``."""
 
 from __future__ import annotations
 
@@ -6,9 +8,28 @@ from mjcrowd.policies.base import Policy
 from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
 
-POLICIES: dict[str, type[Policy]] = {
+TRAINED = ("sh-sacgnn", "h-sacgnn", "sacgnn")
+
+
+def _trained_policy(variant: str):
+    def build(checkpoint=None, n_humans: int = 5, deterministic: bool | None = None, trained_world: str = "holonomic"):
+        from mjcrowd.policies.sacgnn import SacgnnPolicy
+        from mjcrowd.policies.shipped import shipped_checkpoint
+
+        path = checkpoint or shipped_checkpoint(variant, n_humans, trained_world)
+        # SH-SACGNN decides by sampling m actions and selecting; the ablations
+        # are evaluated with their mean action.
+        if deterministic is None:
+            deterministic = variant != "sh-sacgnn"
+        return SacgnnPolicy(path, deterministic=deterministic, expected_variant=variant)
+
+    return build
+
+
+POLICIES = {
     "orca": OrcaPolicy,
     "straight": StraightToGoalPolicy,
+    **{variant: _trained_policy(variant) for variant in TRAINED},
 }
 
 
@@ -18,4 +39,4 @@ def make_policy(name: str, **kwargs) -> Policy:
     return POLICIES[name](**kwargs)
 
 
-__all__ = ["POLICIES", "Policy", "make_policy"]
+__all__ = ["POLICIES", "Policy", "TRAINED", "make_policy"]

@@ -1,0 +1,95 @@
+"""Many envs stepped together, so the policy runs one batched forward a tick."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mjcrowd.config import SPLIT_SEED_START
+from mjcrowd.env import CrowdNavEnv
+from mjcrowd.policies.features import network_inputs, stack_observations
+
+_MAX_SEED = 2**31 - 1
+
+
+@dataclasses.dataclass
+class EpisodeResult:
+    seed: int
+    outcome: str
+    nav_time: float
+    episode_return: float
+    steps: int
+
+
+class VecCollector:
+    """Steps ``n_envs`` envs in lockstep; finished envs start the next case.
+
+    ``act(observations, agents, hidden) -> actions (k, 2)`` decides for the
+    active envs. Case seeds come from ``seeds`` when given (validation), else
+    they are drawn from ``rng`` in the training range (>= 2000).
+    """
+
+    def __init__(self, env_kwargs: dict, n_envs: int, history_len: int) -> None:
+        self.envs = [CrowdNavEnv(**env_kwargs) for _ in range(n_envs)]
+        self.history_len = history_len
+
+    def start(self, n_episodes: int, rng: np.random.Generator, seeds: list[int] | None = None) -> None:
+        self._rng = rng
+        self._seeds = list(seeds) if seeds is not None else None
+        self._to_start = n_episodes
+        self._obs: dict[int, dict] = {}
+        self._returns: dict[int, float] = {}
+        self._steps: dict[int, int] = {}
+        self._seed_of: dict[int, int] = {}
+        for i in range(min(len(self.envs), n_episodes)):
+            self._begin(i)
+
+    @property
+    def active(self) -> bool:
+        return bool(self._obs)
+
+    def _next_seed(self) -> int:
+        if self._seeds is not None:
+            return self._seeds.pop(0)
+        return int(self._rng.integers(SPLIT_SEED_START["train"], _MAX_SEED))
+
+    def _begin(self, i: int) -> None:
+        seed = self._next_seed()
+        self._obs[i], _ = self.envs[i].reset(seed=seed)
+        self._seed_of[i], self._returns[i], self._steps[i] = seed, 0.0, 0
+        self._to_start -= 1
+
+    def tick(self, act):
+        """One step of every active env. Returns the transitions (a dict of
+        arrays, network inputs) and the episodes that ended."""
+        ids = sorted(self._obs)
+        observations = [self._obs[i] for i in ids]
+        agents, hidden = network_inputs(stack_observations(observations), self.history_len)
+        actions = np.asarray(act(observations, agents, hidden), dtype=np.float64)
+        next_observations, rewards, terminated, finished = [], [], [], []
+        for k, i in enumerate(ids):
+            obs, reward, term, trunc, info = self.envs[i].step(actions[k])
+            self._returns[i] += reward
+            self._steps[i] += 1
+            next_observations.append(obs)
+            rewards.append(reward)
+            terminated.append(term)
+            if term or trunc:
+                finished.append(EpisodeResult(self._seed_of[i], info["event"], info["time"], self._returns[i], self._steps[i]))
+                del self._obs[i]
+                if self._to_start > 0:
+                    self._begin(i)
+            else:
+                self._obs[i] = obs
+        next_agents, next_hidden = network_inputs(stack_observations(next_observations), self.history_len)
+        transitions = {
+            "agents": agents,
+            "hidden": hidden,
+            "action": actions.astype(np.float32),
+            "reward": np.asarray(rewards, np.float32),
+            "next_agents": next_agents,
+            "next_hidden": next_hidden,
+            "terminated": np.asarray(terminated, np.float32),
+        }
+        return transitions, finished

@@ -1,0 +1,74 @@
+"""Imitation stage: ORCA demonstrations and the supervised warm start."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from mjcrowd.config import SPLIT_SEED_START
+from mjcrowd.env import CrowdNavEnv
+from mjcrowd.policies import make_policy
+from mjcrowd.policies.features import network_inputs, stack_observations
+
+
+def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
+                           gamma: float, rng: np.random.Generator, progress: bool = True):
+    """ORCA episodes as transitions plus each step's discounted return.
+
+    Returns (transitions dict of arrays, returns array, outcome counts)."""
+    env = CrowdNavEnv(**env_kwargs)
+    demonstrator = make_policy("orca", safety_space=safety_space, dt=env.config.dt)
+    chunks, returns = [], []
+    outcomes = {"success": 0, "collision": 0, "timeout": 0}
+    for _ in tqdm(range(n_episodes), desc="demonstrations", unit="ep", disable=not progress):
+        seed = int(rng.integers(SPLIT_SEED_START["train"], 2**31 - 1))
+        obs, _ = env.reset(seed=seed)
+        observations, actions, rewards, terminated = [obs], [], [], []
+        while True:
+            action = demonstrator.act(obs)
+            obs, reward, term, trunc, info = env.step(action)
+            observations.append(obs)
+            actions.append(action)
+            rewards.append(reward)
+            terminated.append(term)
+            if term or trunc:
+                break
+        outcomes[info["event"]] += 1
+        agents, hidden = network_inputs(stack_observations(observations), history_len)
+        chunks.append({
+            "agents": agents[:-1], "hidden": hidden[:-1],
+            "action": np.asarray(actions, np.float32), "reward": np.asarray(rewards, np.float32),
+            "next_agents": agents[1:], "next_hidden": hidden[1:],
+            "terminated": np.asarray(terminated, np.float32),
+        })
+        g, episode_returns = 0.0, []
+        for r in reversed(rewards):
+            g = r + gamma * g
+            episode_returns.append(g)
+        returns.extend(reversed(episode_returns))
+    transitions = {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+    return transitions, np.asarray(returns, np.float32), outcomes
+
+
+def pretrain(agent, transitions: dict, returns: np.ndarray, epochs: int, lr: float, batch_size: int,
+             rng: np.random.Generator, progress: bool = True) -> list[dict]:
+    """Supervised initialisation of every network on the demonstrations."""
+    params = [p for p in agent.model.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(params, lr=lr)
+    n = len(returns)
+    history = []
+    for epoch in tqdm(range(epochs), desc="imitation", unit="epoch", disable=not progress):
+        order = rng.permutation(n)
+        sums: dict[str, float] = {}
+        batches = 0
+        for start in range(0, n - batch_size + 1, batch_size):
+            index = order[start:start + batch_size]
+            batch = {k: v[index] for k, v in transitions.items()}
+            target = torch.as_tensor(returns[index], device=agent.device)
+            for k, v in agent.imitation_update(batch, target, optimizer).items():
+                sums[k] = sums.get(k, 0.0) + v
+            batches += 1
+        history.append({"epoch": epoch, **{k: v / max(batches, 1) for k, v in sums.items()}})
+    agent.sync_target()
+    return history

@@ -1,0 +1,248 @@
+"""Train SH-SACGNN (or an ablation): imitation warm start, then SAC.
+
+    python -m training.train                      # SH-SACGNN, 5 humans, paper schedule
+    python -m training.train --resume --out runs/sh-sacgnn_h5_seed0
+
+A run directory holds ``config.json``, ``train.csv`` and ``validation.csv``,
+TensorBoard events under ``tb/``, ``latest.pt`` (+ ``replay.npz``) for
+``--resume``, ``best.pt`` (best validation success, small: no critics) and
+``learning_curve.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from mjcrowd.config import SPLIT_SEED_START
+from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, network_config_to_dict, save_checkpoint
+from mjcrowd.policies.networks import NetworkConfig
+from training.collector import VecCollector
+from training.config import TrainConfig, parse_args
+from training.imitation import collect_demonstrations, pretrain
+from training.logger import CsvLog, TensorBoardWriter
+from training.replay import ReplayBuffer
+from training.sac import SacAgent
+
+ENV_HISTORY_LEN = 3  # the env always keeps 3; SACGNN's network reads the newest
+
+
+class Trainer:
+    def __init__(self, config: TrainConfig) -> None:
+        self.config = config
+        self.out = Path(config.out)
+        torch.set_num_threads(config.threads)
+        device = "cuda" if config.device == "auto" and torch.cuda.is_available() else config.device
+        self.device = "cpu" if device == "auto" else device
+        self.env_kwargs = {"n_humans": config.n_humans, "history_len": ENV_HISTORY_LEN}
+        self.network_config = NetworkConfig(variant=config.variant, n_humans=config.n_humans)
+        self.agent = SacAgent(self.network_config, config.lr, config.alpha, config.gamma, config.tau, self.device)
+        self.rng = np.random.default_rng(config.seed)
+        torch.manual_seed(config.seed)
+        self.generator = torch.Generator().manual_seed(config.seed)
+        agents_shape = (config.n_humans + 1, self.network_config.history_len, 7)
+        self.replay = ReplayBuffer(config.replay_size, agents_shape)
+        self.state = {"stage": "imitation", "episodes": 0, "env_steps": 0, "updates": 0,
+                      "best_success": -1.0, "wall_time": 0.0}
+        self.train_log = CsvLog(self.out / "train.csv")
+        self.val_log = CsvLog(self.out / "validation.csv")
+        self.tb = None
+        self._started = time.time()
+        self._wall_before = 0.0
+
+    # -- run directory, checkpoints -------------------------------------------
+
+    def prepare(self) -> None:
+        latest = self.out / "latest.pt"
+        if self.config.resume:
+            self._resume(latest)
+        elif latest.exists():
+            raise SystemExit(f"{self.out} already holds a run; pass --resume to continue it or choose another --out")
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "config.json").write_text(json.dumps(dataclasses.asdict(self.config), indent=2))
+        self.tb = TensorBoardWriter(self.out / "tb")
+
+    def _resume(self, latest: Path) -> None:
+        payload = load_checkpoint(latest, map_location=self.device)
+        saved = payload.get("training")
+        if saved is None:
+            raise CheckpointError(f"{latest} is not a training checkpoint")
+        if payload["network"] != network_config_to_dict(self.network_config):
+            raise CheckpointError(f"{latest} was trained with another network config: {payload['network']}")
+        self.agent.load_state_dict(saved["agent"])
+        self.state = dict(saved["state"])
+        self.rng.bit_generator.state = saved["numpy_rng"]
+        self.generator.set_state(saved["torch_rng"])
+        replay = self.out / "replay.npz"
+        if replay.exists():
+            self.replay.load(replay)
+        self._wall_before = self.state["wall_time"]
+        print(f"resumed {self.out} at stage {self.state['stage']}, episode {self.state['episodes']}", file=sys.stderr)
+
+    def _wall(self) -> float:
+        return self._wall_before + time.time() - self._started
+
+    def checkpoint(self, best: bool = False) -> None:
+        self.state["wall_time"] = self._wall()
+        base = {"network": network_config_to_dict(self.network_config), "env": self.env_kwargs}
+        self.replay.save(self.out / "replay.npz")
+        save_checkpoint(self.out / "latest.pt", {
+            **base, "model": self.agent.model.state_dict(),
+            "training": {"agent": self.agent.state_dict(), "state": dict(self.state),
+                         "numpy_rng": self.rng.bit_generator.state, "torch_rng": self.generator.get_state(),
+                         "config": dataclasses.asdict(self.config)},
+        })
+        if best:
+            # Inference needs the encoder, actor and selection network only.
+            weights = {k: v for k, v in self.agent.model.state_dict().items() if not k.startswith("critic.")}
+            save_checkpoint(self.out / "best.pt", {**base, "model": weights, "validation": self.state["best_success"],
+                                                   "episodes": self.state["episodes"]})
+
+    # -- decisions, validation --------------------------------------------------
+
+    def _act(self, deterministic: bool, generator):
+        def act(observations, agents, hidden):
+            out = self.agent.model.decide(torch.from_numpy(agents).to(self.device),
+                                          torch.from_numpy(hidden).to(self.device), deterministic, generator)
+            return out["action"].cpu().numpy()
+        return act
+
+    def validate(self) -> dict:
+        """The validation cases (seeds 0-99) with the deployable policy."""
+        n = self.config.val_cases
+        seeds = list(range(SPLIT_SEED_START["val"], SPLIT_SEED_START["val"] + n))
+        collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len)
+        collector.start(n, self.rng, seeds)
+        act = self._act(not self.network_config.uses_selection, torch.Generator().manual_seed(12345))
+        results = []
+        while collector.active:
+            results.extend(collector.tick(act)[1])
+        rates = {o: sum(r.outcome == o for r in results) / n for o in ("success", "collision", "timeout")}
+        times = [r.nav_time for r in results if r.outcome == "success"]
+        row = {"episodes": self.state["episodes"], "updates": self.state["updates"],
+               "wall_time": round(self._wall(), 1), **rates,
+               "nav_time": float(np.mean(times)) if times else float("nan"),
+               "return": float(np.mean([r.episode_return for r in results]))}
+        self.val_log.write(row)
+        self.tb.scalars({f"validation/{k}": v for k, v in row.items() if k not in ("episodes",)}, self.state["episodes"])
+        return row
+
+    # -- stages -----------------------------------------------------------------
+
+    def imitation(self) -> None:
+        c = self.config
+        if c.il_episodes == 0:
+            self.state["stage"] = "rl"
+            return
+        t0 = time.time()
+        demos, returns, outcomes = collect_demonstrations(
+            self.env_kwargs, c.il_episodes, c.il_safety_space, self.network_config.history_len, c.gamma, self.rng)
+        collect_s = time.time() - t0
+        for start in range(0, len(returns), 4096):
+            self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
+        history = pretrain(self.agent, demos, returns, c.il_epochs, c.il_lr, c.batch_size, self.rng)
+        for row in history:
+            self.tb.scalars({f"imitation/{k}": v for k, v in row.items() if k != "epoch"}, row["epoch"])
+        self.state["stage"] = "rl"
+        val = self.validate()
+        self.state["best_success"] = val["success"]
+        self.train_log.write({"stage": "imitation", "episodes": 0, "env_steps": len(returns), "updates": 0,
+                              "wall_time": round(self._wall(), 1), "demo_collect_s": round(collect_s, 1),
+                              **{f"demo_{k}": v / c.il_episodes for k, v in outcomes.items()},
+                              **{k: v for k, v in history[-1].items() if k != "epoch"}})
+        print(f"imitation: {len(returns)} demo steps ({outcomes}), validation {val}", file=sys.stderr)
+        self.checkpoint(best=True)
+
+    def reinforcement(self) -> None:
+        c = self.config
+        remaining = c.rl_episodes - self.state["episodes"]
+        if remaining <= 0:
+            return
+        collector = VecCollector(self.env_kwargs, min(c.n_envs, remaining), self.network_config.history_len)
+        collector.start(remaining, self.rng)
+        act = self._act(False, self.generator)
+        recent = deque(maxlen=c.log_interval)
+        losses: dict[str, list[float]] = {}
+        owed = 0.0  # fractional updates carried between ticks
+        bar = tqdm(total=c.rl_episodes, initial=self.state["episodes"], desc=f"SAC {c.variant}", unit="ep")
+        tick_time = update_time = 0.0
+        while collector.active:
+            t0 = time.time()
+            transitions, finished = collector.tick(act)
+            self.replay.add(**transitions)
+            steps = len(transitions["reward"])
+            self.state["env_steps"] += steps
+            t1 = time.time()
+            owed += steps * c.updates_per_step
+            while owed >= 1.0:
+                batch = self.replay.sample(c.batch_size, self.rng)
+                for k, v in self.agent.update(batch).items():
+                    losses.setdefault(k, []).append(v)
+                self.state["updates"] += 1
+                owed -= 1.0
+            tick_time += t1 - t0
+            update_time += time.time() - t1
+            for result in finished:
+                self.state["episodes"] += 1
+                recent.append(result)
+                bar.update(1)
+                episodes = self.state["episodes"]
+                if episodes % c.log_interval == 0:
+                    self._log_train(recent, losses, tick_time, update_time)
+                    losses, tick_time, update_time = {}, 0.0, 0.0
+                if episodes % c.val_interval == 0 or episodes == c.rl_episodes:
+                    val = self.validate()
+                    best = val["success"] > self.state["best_success"]
+                    if best:
+                        self.state["best_success"] = val["success"]
+                    self.checkpoint(best=best)
+                    bar.set_postfix(val_success=val["success"], best=self.state["best_success"])
+        bar.close()
+
+    def _log_train(self, recent, losses, tick_time, update_time) -> None:
+        n = len(recent)
+        row = {"stage": "rl", "episodes": self.state["episodes"], "env_steps": self.state["env_steps"],
+               "updates": self.state["updates"], "wall_time": round(self._wall(), 1),
+               "return": float(np.mean([r.episode_return for r in recent])),
+               **{o: sum(r.outcome == o for r in recent) / n for o in ("success", "collision", "timeout")},
+               **{f"loss_{k}": float(np.mean(v)) for k, v in losses.items()},
+               "collect_s": round(tick_time, 2), "update_s": round(update_time, 2)}
+        self.train_log.write(row)
+        self.tb.scalars({("charts/" if k in ("return", "success", "collision", "timeout") else "losses/") + k: v
+                         for k, v in row.items() if isinstance(v, float) and k != "wall_time"}, self.state["episodes"])
+
+    def run(self) -> None:
+        self.prepare()
+        if self.state["stage"] == "imitation":
+            self.imitation()
+        self.reinforcement()
+        self.state["wall_time"] = self._wall()
+        self.checkpoint()
+        from training.plots import plot_learning_curve
+
+        plot_learning_curve(self.out)
+        print(f"done: {self.state['episodes']} RL episodes, {self.state['updates']} updates, "
+              f"{self.state['wall_time'] / 60:.1f} min; best validation success {self.state['best_success']:.2f}",
+              file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        config = parse_args(argv)
+        Trainer(config).run()
+    except (ValueError, CheckpointError) as error:
+        print(f"training: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
