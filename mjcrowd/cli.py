@@ -62,23 +62,48 @@ def _cmd_eval(args) -> int:
     return 0
 
 
+def _cmd_gap(args) -> int:
+    from mjcrowd.eval import case_seeds
+    from mjcrowd.gap import run_gap
+
+    seeds = case_seeds(args.split, args.cases, args.seed_start)
+    env_kwargs = _env_kwargs(args)
+    env_kwargs.pop("world")
+    _, _, table = run_gap(args.policy, _policy_kwargs(args), env_kwargs, seeds, args.out, args.workers,
+                          progress=not args.quiet)
+    print(table)
+    if args.out:
+        print(f"wrote {args.out}/holonomic, {args.out}/mujoco and {args.out}/gap.json")
+    return 0
+
+
+def _add_case_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--policy", required=True, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
+    parser.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
+    parser.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
+    parser.add_argument("--deterministic", action="store_true", help="trained policies: the actor's mean action")
+    parser.add_argument("--cases", type=int, default=500)
+    parser.add_argument("--split", default="test", help="val (seeds 0-99), test (1000-1499) or train (2000+)")
+    parser.add_argument("--seed-start", type=int, default=None, help="evaluate seeds S..S+cases-1 instead of a split")
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mjcrowd", description="Robot navigation in crowds: benchmark CLI.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     ev = sub.add_parser("eval", help="evaluate a policy on the CrowdNav test cases")
-    ev.add_argument("--policy", required=True, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
-    ev.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
-    ev.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
-    ev.add_argument("--deterministic", action="store_true", help="trained policies: the actor's mean action")
-    ev.add_argument("--cases", type=int, default=500)
-    ev.add_argument("--split", default="test", help="val (seeds 0-99), test (1000-1499) or train (2000+)")
-    ev.add_argument("--seed-start", type=int, default=None, help="evaluate seeds S..S+cases-1 instead of a split")
-    ev.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    _add_case_arguments(ev)
     ev.add_argument("--out", default=None, help="directory for episodes.jsonl and summary.json")
-    ev.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_env_arguments(ev)
     ev.set_defaults(func=_cmd_eval)
+
+    gap = sub.add_parser("gap", help="the same policy and cases in the holonomic and the MuJoCo world")
+    _add_case_arguments(gap)
+    gap.add_argument("--out", default=None, help="directory for both runs and gap.json")
+    _add_env_arguments(gap)
+    gap.set_defaults(func=_cmd_gap)
     return parser
 
 

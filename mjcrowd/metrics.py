@@ -27,6 +27,9 @@ class EpisodeRecord:
     human_collisions: int  # human–human overlaps summed over steps
     return_: float  # undiscounted sum of rewards
     human_starts: list  # [[x, y], ...]
+    disc_overlap: bool = False  # the benchmark discs overlapped at some step
+    contact: bool = False  # robot and human geoms touched at some step (physical worlds)
+    tracking: dict | None = None  # physical worlds: tracking statistics of the episode
 
     def to_json(self) -> dict:
         row = dataclasses.asdict(self)
