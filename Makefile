@@ -6,13 +6,14 @@ PY := $(BIN)/python
 OUT ?= outputs
 WORKERS ?= 2
 
-.PHONY: help install test eval bench train clean
+.PHONY: help install test eval bench train video clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
 	@echo "make test      run the test suite (installs first if needed)"
 	@echo "make eval      ORCA baseline, 500 test cases, 5 and 10 humans -> $(OUT)/eval/"
 	@echo "make bench     throughput benchmarks (prints steps/s)"
+	@echo "make video     render an example MuJoCo-world episode to $(OUT)/video/ (off-screen)"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 
 $(BIN)/activate:
@@ -42,6 +43,16 @@ bench: install
 	$(PY) benchmarks/env_throughput.py
 	$(PY) benchmarks/train_speed.py --humans 5
 	$(PY) benchmarks/policy_latency.py
+	$(PY) benchmarks/mujoco_throughput.py
+	$(PY) benchmarks/render_fps.py
+
+video: install
+	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera top_down \
+		--out $(OUT)/video/orca_mujoco_h5_case3_top_down.mp4
+	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera chase \
+		--out $(OUT)/video/orca_mujoco_h5_case3_chase.mp4
+	$(BIN)/mjcrowd plot --policies orca straight --case 3 --humans 5 --world mujoco --out $(OUT)/figures/mujoco_case3
+	$(BIN)/mjcrowd plot --policies orca straight --case 3 --humans 5 --world holonomic --out $(OUT)/figures/holonomic_case3
 
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install

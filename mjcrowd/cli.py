@@ -77,8 +77,52 @@ def _cmd_gap(args) -> int:
     return 0
 
 
-def _add_case_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--policy", required=True, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
+def _case_seed(args) -> int:
+    from mjcrowd.config import SPLIT_SEED_START
+
+    if args.case < 0:
+        raise ValueError(f"case must be >= 0, got {args.case}")
+    return (args.seed_start if args.seed_start is not None else SPLIT_SEED_START[args.split]) + args.case
+
+
+def _cmd_video(args) -> int:
+    from mjcrowd.env import CrowdNavEnv
+    from mjcrowd.policies import make_policy
+
+    env_kwargs = _env_kwargs(args)
+    policy = make_policy(args.policy, **_policy_kwargs(args))
+    env = CrowdNavEnv(**env_kwargs)
+    # Imported here: choosing the GL backend must not affect the other commands.
+    from mjcrowd.render import record_episode
+
+    seed = _case_seed(args)
+    recording = record_episode(env, policy, seed, args.out, camera=args.camera, fps=args.fps, case=args.case,
+                               width=args.width, height=args.height)
+    env.close()
+    print(f"wrote {recording.path}: {recording.frames} frames, case {args.case} (seed {seed}), "
+          f"outcome {recording.record.outcome} at {recording.record.nav_time:.2f} s")
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from mjcrowd.env import CrowdNavEnv
+    from mjcrowd.plots import make_figures
+    from mjcrowd.policies import make_policy
+
+    policies = {}
+    for name in args.policies:
+        args.policy = name
+        policies[name] = make_policy(name, **_policy_kwargs(args))
+    env = CrowdNavEnv(**_env_kwargs(args))
+    paths = make_figures(env, policies, _case_seed(args), args.out, case=args.case, step=args.step)
+    env.close()
+    for label, path in paths.items():
+        print(f"{label}: {path}")
+    return 0
+
+
+def _add_case_arguments(parser: argparse.ArgumentParser, policy_required: bool = True) -> None:
+    parser.add_argument("--policy", required=policy_required, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
     parser.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
     parser.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
     parser.add_argument("--deterministic", action="store_true", help="trained policies: the actor's mean action")
@@ -104,11 +148,34 @@ def build_parser() -> argparse.ArgumentParser:
     gap.add_argument("--out", default=None, help="directory for both runs and gap.json")
     _add_env_arguments(gap)
     gap.set_defaults(func=_cmd_gap)
+    video = sub.add_parser("video", help="render an episode off-screen to MP4 (MuJoCo world)")
+    _add_case_arguments(video)
+    video.add_argument("--case", type=int, default=0, help="case index within the split (or from --seed-start)")
+    video.add_argument("--camera", default="top_down", help="top_down or chase")
+    video.add_argument("--fps", type=float, default=None, help="frames per second (default: real time, 1/dt)")
+    video.add_argument("--width", type=int, default=640)
+    video.add_argument("--height", type=int, default=480)
+    video.add_argument("--out", required=True, help="output .mp4 file")
+    _add_env_arguments(video)
+    video.set_defaults(func=_cmd_video, world="mujoco")
+
+    plot = sub.add_parser("plot", help="paper-style figures (trajectories, attention, sampled points) for one case")
+    _add_case_arguments(plot, policy_required=False)
+    plot.add_argument("--policies", nargs="+", default=None, help="policies to compare (default: --policy)")
+    plot.add_argument("--case", type=int, default=0)
+    plot.add_argument("--step", type=int, default=None, help="step for the attention and sample figures")
+    plot.add_argument("--out", required=True, help="output directory")
+    _add_env_arguments(plot)
+    plot.set_defaults(func=_cmd_plot)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "policies", "absent") is None:
+        if args.policy is None:
+            build_parser().error("plot needs --policy or --policies")
+        args.policies = [args.policy]
     try:
         return args.func(args)
     except ValueError as error:

@@ -120,6 +120,11 @@ class TrackingConfig:
     # heading control holds still and only the along-track distance is closed.
     heading_radius: float = 0.1
     allow_reverse: bool = True
+    # Track the step's straight line to the point instead of stopping on it:
+    # the reference slides from the step's start position to the point over
+    # Δt, and its speed is fed forward. Without it the robot brakes to a halt
+    # at every point and cruises at about half of v_pref.
+    feedforward: bool = True
     # Extra angle beyond ±90° before switching drive direction (no chatter
     # for points abeam).
     reverse_hysteresis: float = 0.2
@@ -153,6 +158,7 @@ class TrackingConfig:
             f"heading_radius must be >= goal_tolerance, got {self.heading_radius!r}",
         )
         _check(isinstance(self.allow_reverse, bool), "allow_reverse must be a bool")
+        _check(isinstance(self.feedforward, bool), "feedforward must be a bool")
         _check_finite("reverse_hysteresis", self.reverse_hysteresis)
         _check(self.reverse_hysteresis < math.pi / 2, "reverse_hysteresis must be < π/2")
 
@@ -196,14 +202,23 @@ class PointTracker:
         pose: Sequence[float],
         twist: Sequence[float],
         target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
     ) -> tuple[float, float]:
-        """(v, ω) command for the robot at pose (x, y, yaw) moving at twist (v, ω)."""
+        """(v, ω) command for the robot at pose (x, y, yaw) moving at twist (v, ω).
+
+        Point mode (no ``reference``): PID on the distance to ``target``,
+        braking to stop on it. Trajectory mode: ``reference`` is where the
+        robot should be now on its way to ``target``, and
+        ``speed_feedforward`` that way's speed; the distance PID closes the
+        along-track error to the reference on top of the feedforward.
+        """
         cfg = self.config
         x, y, yaw = pose
         v_measured, omega_measured = twist
         dx, dy = target[0] - x, target[1] - y
         distance = math.hypot(dx, dy)
-        if distance <= cfg.goal_tolerance:
+        if distance <= cfg.goal_tolerance and reference is None:
             self._distance_integral = self._heading_integral = 0.0
             return self._limit(0.0, 0.0)
 
@@ -211,11 +226,18 @@ class PointTracker:
         direction = self._choose_direction(heading_error)
         if direction < 0:  # steer the rear towards the point
             heading_error = wrap_angle(heading_error + math.pi)
-        along_track = distance * math.cos(heading_error)
-
-        speed = _clip(self._distance_pid(along_track, direction * v_measured), cfg.v_max)
-        # The fastest speed from which the robot can still stop at the point.
-        speed = min(speed, math.sqrt(2.0 * cfg.accel_max * max(along_track, 0.0)))
+        if reference is None:
+            along_track = distance * math.cos(heading_error)
+            speed = _clip(self._distance_pid(along_track, direction * v_measured), cfg.v_max)
+            # The fastest speed from which the robot can still stop at the point.
+            speed = min(speed, math.sqrt(2.0 * cfg.accel_max * max(along_track, 0.0)))
+        else:
+            # Along-track error to the moving reference (negative: ahead of it).
+            lag = direction * ((reference[0] - x) * math.cos(yaw) + (reference[1] - y) * math.sin(yaw))
+            # The derivative term would brake the feedforward: damp only the
+            # speed difference from it.
+            v_relative = direction * v_measured - speed_feedforward
+            speed = _clip(speed_feedforward + self._distance_pid(lag, v_relative), cfg.v_max)
         # Slow down while misaligned, so a point to the side is reached by
         # turning first rather than by a wide arc through the crowd.
         speed *= max(math.cos(heading_error), 0.0) ** cfg.heading_gate_power
@@ -339,6 +361,8 @@ class TrackingController:
         pose: Sequence[float],
         twist: Sequence[float],
         target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
     ) -> np.ndarray:
-        command = self.point.command(pose, twist, target)
+        command = self.point.command(pose, twist, target, reference, speed_feedforward)
         return self.twist.wheel_speeds(command, twist)

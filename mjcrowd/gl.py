@@ -99,12 +99,13 @@ def probe_egl() -> str:
         return "no EGL device found (no EGL driver: is libegl-mesa0 / libgl1-mesa-dri installed?)"
     egl.eglInitialize.restype = ctypes.c_uint
     egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
-    egl.eglTerminate.argtypes = [ctypes.c_void_p]
     major, minor = ctypes.c_int(), ctypes.c_int()
     for index in range(count.value):
         display = platform_display(_EGL_PLATFORM_DEVICE_EXT, devices[index], None)
+        # No eglTerminate: a device has one display handle per process, the
+        # one mujoco.egl renders on; terminating it would break that renderer.
+        # Initialising an initialised display is a no-op.
         if display and egl.eglInitialize(display, ctypes.byref(major), ctypes.byref(minor)):
-            egl.eglTerminate(display)
             return ""
     return f"none of the {count.value} EGL device(s) could be initialised"
 
@@ -266,6 +267,11 @@ def check_rendering() -> str:
             f"{type(error).__name__}: {error}",
             f"Tried: {'; '.join(_selection.attempts) or name}.",
         ]
+        if _selection.source != "mjcrowd":  # the alternatives were not probed yet
+            for other in BACKENDS:
+                if other != name:
+                    problem = _PROBES[other]()
+                    lines.append(f"{other}: " + (problem or f"looks usable: try MUJOCO_GL={other}"))
         if _selection.note:
             lines.append(_selection.note)
         lines.append(install_hint())

@@ -254,3 +254,21 @@ def test_reaches_a_point_1m_to_the_left_within_3s():
     log = drive_to((0.0, 1.0), duration=3.5)
     error = np.hypot(log[:, 1], log[:, 2] - 1.0)
     assert np.all(error[log[:, 0] >= 3.0] < 0.02)
+
+
+def test_trajectory_mode_feeds_the_speed_forward():
+    """On the reference, at the feedforward speed, the command holds that speed;
+    behind the reference it speeds up, ahead of it it slows down."""
+    from mjcrowd.control import PointTracker
+
+    tracker = PointTracker(TrackingConfig())
+    pose, twist = (0.0, 0.0, 0.0), (1.0, 0.0)
+    on, _ = tracker.command(pose, twist, target=(0.25, 0.0), reference=(0.0, 0.0), speed_feedforward=1.0)
+    tracker.reset()
+    tracker._command = (1.0, 0.0)
+    behind, _ = tracker.command(pose, twist, target=(0.25, 0.0), reference=(0.05, 0.0), speed_feedforward=0.8)
+    tracker.reset()
+    tracker._command = (1.0, 0.0)
+    ahead, _ = tracker.command(pose, twist, target=(0.25, 0.0), reference=(-0.05, 0.0), speed_feedforward=0.8)
+    assert on > 0.0  # point mode would brake from 1 m/s towards a 0.25 m stop
+    assert ahead < behind

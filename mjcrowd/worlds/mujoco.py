@@ -1,0 +1,245 @@
+"""The physical world: a SCOUT-MINI-like skid-steer base among MJCF humans.
+
+Behind the same ``World`` interface as the holonomic world. One control step
+(``EnvConfig.dt`` = 0.25 s) is 125 physics steps of 2 ms (implicitfast):
+
+- the humans' velocity servos get their ORCA velocity once, at the start of
+  the step (each is a 70 kg body on two slide joints; contacts can stop it);
+- the robot runs the PID tracking layer (``mjcrowd.control``) at
+  ``TrackingConfig.control_rate_hz`` (100 Hz: 25 ticks of 5 physics steps):
+  each tick turns (pose, measured twist, target = next point) into four
+  wheel speed targets, then ``mujoco.mj_step(model, data, 5)``.
+
+State is read from the physics: robot position and world-frame planar
+velocity from its free joint, heading = yaw of its orientation; humans from
+their slide joints.
+
+Collisions. ``StepReport.min_gap[i]`` is the smallest gap between the robot
+disc and human i's disc (benchmark radii, 0.3 m each, from the config),
+sampled at every control tick including the start of the step (every 10 ms).
+``StepReport.contact`` is True when any robot geom touched any human geom at
+any tick (MuJoCo contact sensors). **By default an episode ends on the disc
+check** (``EnvConfig.collision_source="disc"``), so outcomes are comparable
+with the holonomic world; the contact is reported in ``info["contact"]``
+either way, and ``collision_source="contact"`` or ``"either"`` lets it end
+the episode instead. The chassis (0.58 x 0.38 m plus wheels) does not fill
+the disc exactly: a human can touch a wheel from the side just before the
+discs overlap, or overlap the disc just ahead of the bumper untouched.
+
+Diagnostics of the latest step (``MujocoWorld.last_step_stats``, computed on
+first access): tracking error at the end of the step, path length, turn rate
+and wheel speed statistics, peak robot and human speeds.
+
+A MuJoCo warning (``data.warning``) or a non-finite state after a step
+raises ``RuntimeError`` naming it: the physics became unreliable and the
+episode must not be scored.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from mjcrowd.control import TrackingController, yaw_from_quat
+from mjcrowd.scenarios import Scenario
+from mjcrowd.worlds.base import StepReport, World, WorldState
+from mjcrowd.worlds.scene import CrowdScene
+
+
+def _whole(value: float, what: str) -> int:
+    count = round(value)
+    if count < 1 or abs(value - count) > 1e-9 * max(1.0, value):
+        raise ValueError(f"{what} must be a whole number, got {value:g}")
+    return count
+
+
+class MujocoWorld(World):
+    """MuJoCo world for an ``mjcrowd.config.EnvConfig``.
+
+    Attributes for renderers and diagnostics: ``model`` and ``data`` (the
+    ``mujoco.MjModel``/``MjData``), ``scene`` (named views, see
+    ``mjcrowd.worlds.scene.CrowdScene``), ``camera_names``,
+    ``top_down_camera``, ``chase_camera``, ``controller``.
+    """
+
+    def __init__(self, config) -> None:
+        self.config = config
+        self.dt = float(config.dt)
+        self.n_humans = n = config.n_humans
+        self.scene = scene = CrowdScene(n)
+        self.model, self.data = scene.model, scene.data
+        self.camera_names = scene.camera_names
+        self.top_down_camera = scene.top_down_camera
+        self.chase_camera = scene.chase_camera
+        tracking = config.tracking
+        self.control_ticks = _whole(self.dt / tracking.dt, "control step / control tick (dt * control_rate_hz)")
+        self.substeps = _whole(tracking.dt / scene.timestep, "control tick / physics timestep")
+        self.controller = TrackingController(tracking)
+        self._robot_radius = float(config.robot.radius)
+        self._human_radii = np.full(n, float(config.human.radius))
+        self._reach = self._robot_radius + self._human_radii
+        # Per-tick logs of the current step: row 0 = its start, row k = after tick k.
+        rows = self.control_ticks + 1
+        self._qpos_log = np.zeros((rows, self.model.nq))
+        self._qvel_log = np.zeros((rows, self.model.nv))
+        self._contact_log = np.zeros((rows, n))
+        self._target = (0.0, 0.0)
+        self._steps = 0
+        self._was_reset = False  # state is readable
+        self._ready = False  # step may run: reset, and no physics failure since
+        self._state: WorldState | None = None
+        self._stats: dict | None = None
+
+    # -- World interface ---------------------------------------------------
+
+    def reset(self, scenario: Scenario) -> WorldState:
+        if scenario.n_humans != self.n_humans:
+            raise ValueError(
+                f"this world was built for {self.n_humans} humans, the scenario has {scenario.n_humans}"
+            )
+        self.scene.reset(scenario.robot_start, float(scenario.robot_heading), scenario.human_starts)
+        self.controller.reset()
+        self._steps = 0
+        self._state = self._stats = None
+        self._was_reset = self._ready = True
+        return self.state
+
+    def step(self, next_point: np.ndarray, human_velocities: np.ndarray) -> StepReport:
+        if not self._ready:
+            raise RuntimeError("MujocoWorld.step called before reset (or after a physics failure)")
+        target = (float(next_point[0]), float(next_point[1]))
+        if not (math.isfinite(target[0]) and math.isfinite(target[1])):
+            raise ValueError(f"next_point must be finite, got {target}")
+        scene, model, data = self.scene, self.model, self.data
+        if np.shape(human_velocities) != (self.n_humans, 2):
+            raise ValueError(
+                f"human_velocities must have shape ({self.n_humans}, 2), got {np.shape(human_velocities)}"
+            )
+        scene.human_ctrl[:] = human_velocities  # once per control step
+
+        qpos, qvel, contacts = data.qpos, data.qvel, scene.human_contacts
+        qpos_log, qvel_log, contact_log = self._qpos_log, self._qvel_log, self._contact_log
+        qpos_log[0] = qpos
+        qvel_log[0] = qvel
+        contact_log[0] = contacts
+        robot_qpos, robot_qvel, wheel_ctrl = scene.robot_qpos, scene.robot_qvel, scene.wheel_ctrl
+        wheel_speeds = self.controller.wheel_speeds
+        mj_step, substeps = mujoco.mj_step, self.substeps
+        cos, sin = math.cos, math.sin
+        ticks = self.control_ticks
+        # Trajectory mode: the reference slides along the straight line from
+        # here to the point, reaching it at the end of the step.
+        x0, y0 = robot_qpos[0], robot_qpos[1]
+        step_x, step_y = target[0] - x0, target[1] - y0
+        feedforward = self.controller.config.feedforward
+        speed = math.hypot(step_x, step_y) / self.dt if feedforward else 0.0
+        reference = None
+        for tick in range(1, ticks + 1):
+            x, y, _, qw, qx, qy, qz = robot_qpos.tolist()
+            vx, vy, _, _, _, yaw_rate = robot_qvel.tolist()
+            yaw = yaw_from_quat((qw, qx, qy, qz))
+            forward = vx * cos(yaw) + vy * sin(yaw)
+            if feedforward:
+                fraction = tick / ticks
+                reference = (x0 + fraction * step_x, y0 + fraction * step_y)
+            wheel_ctrl[:] = wheel_speeds((x, y, yaw), (forward, yaw_rate), target, reference, speed)
+            mj_step(model, data, substeps)
+            qpos_log[tick] = qpos
+            qvel_log[tick] = qvel
+            contact_log[tick] = contacts
+
+        self._steps += 1
+        self._target = target
+        self._state = self._stats = None
+        self._check_physics()
+
+        # Planar positions as complex numbers (x + iy views of the log): one
+        # |difference| per tick and human, the cheapest numpy form.
+        robot_xy = qpos_log[:, scene.robot_xy_adr].view(np.complex128)  # (ticks + 1, 1)
+        human_xy = qpos_log[:, scene.human_qpos_adr].view(np.complex128)  # (ticks + 1, N)
+        centre = np.abs(human_xy - robot_xy).min(axis=0)
+        return StepReport(min_gap=centre - self._reach, contact=bool(contact_log.any()))
+
+    @property
+    def state(self) -> WorldState:
+        if not self._was_reset:
+            raise RuntimeError("world has not been reset")
+        if self._state is None:
+            scene = self.scene
+            self._state = WorldState(
+                time=self._steps * self.dt,
+                robot_position=scene.robot_position(),
+                robot_velocity=scene.robot_velocity(),
+                robot_heading=scene.robot_heading(),
+                robot_radius=self._robot_radius,
+                human_positions=scene.human_positions(),
+                human_velocities=scene.human_velocities(),
+                human_radii=self._human_radii,
+            )
+        return self._state
+
+    def close(self) -> None:
+        self._ready = False
+
+    # -- diagnostics ---------------------------------------------------------
+
+    @property
+    def last_step_stats(self) -> dict[str, float]:
+        """Tracking diagnostics of the latest step (empty before the first).
+
+        ``target`` the commanded point; ``tracking_error`` its distance from
+        the robot at the end of the step (m); ``commanded_length`` start of
+        step to the point and ``path_length`` the distance actually driven,
+        over the ticks (m); ``omega_mean``/``omega_max`` of |yaw rate|
+        (rad/s) and ``wheel_speed_mean``/``wheel_speed_max`` of |measured
+        wheel speed| (rad/s) over the ticks; ``speed_max`` and
+        ``human_speed_max`` peak planar speeds (m/s); ``contact_ticks`` the
+        samples with a robot–human contact.
+        """
+        if self._steps == 0:
+            return {}
+        if self._stats is None:
+            scene = self.scene
+            xy = self._qpos_log[:, scene.robot_xy_adr]
+            ticks = self._qvel_log[1:]
+            tx, ty = self._target
+            omega = np.abs(ticks[:, scene.robot_yaw_rate_adr])
+            wheels = np.abs(ticks[:, scene.wheel_dof_adr])
+            linear = ticks[:, scene.robot_linvel_adr]
+            human = ticks[:, scene.human_dof_adr].reshape(len(ticks), self.n_humans, 2)
+            self._stats = {
+                "target": (tx, ty),
+                "tracking_error": math.hypot(tx - xy[-1, 0], ty - xy[-1, 1]),
+                "commanded_length": math.hypot(tx - xy[0, 0], ty - xy[0, 1]),
+                "path_length": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),
+                "omega_mean": float(omega.mean()),
+                "omega_max": float(omega.max()),
+                "wheel_speed_mean": float(wheels.mean()),
+                "wheel_speed_max": float(wheels.max()),
+                "speed_max": float(np.hypot(linear[:, 0], linear[:, 1]).max()),
+                "human_speed_max": float(np.hypot(human[..., 0], human[..., 1]).max(initial=0.0)),
+                "contact_ticks": int(np.count_nonzero(self._contact_log.any(axis=1))),
+            }
+        return self._stats
+
+    def _check_physics(self) -> None:
+        # MuJoCo flags NaN/huge qpos, qvel, qacc itself (mjWARN_BAD*, and
+        # resets the state); the sum also catches anything it let through.
+        finite = math.isfinite(self._qpos_log.sum() + self._qvel_log.sum())
+        if finite and not self.data.warning.number.any():
+            return
+        warnings = self.scene.warnings()
+        if warnings or not finite:
+            self._ready = False
+            time = self._steps * self.dt
+            problem = (
+                "MuJoCo warning(s) " + ", ".join(f"{name} (x{count})" for name, count in warnings.items())
+                if warnings
+                else "non-finite qpos/qvel"
+            )
+            raise RuntimeError(
+                f"MujocoWorld: {problem} in the control step ending at t = {time:.2f} s; "
+                "the physics is unreliable, reset the world before stepping again"
+            )

@@ -1,0 +1,289 @@
+"""The physical scene: arena, SCOUT-MINI-like robot and N humans, built in code.
+
+Composed with ``dm_control.mjcf`` from the Menagerie-style assets
+(``assets/scout_mini/scout_mini.xml``, ``assets/human/human.xml``):
+
+- arena: floor (friction 0.5; wheels bring their own 0.8 and MuJoCo takes the
+  larger), a directional light, a skybox and a ``top_down`` camera looking
+  straight down at the arena centre; it is orthographic with a 12 m view
+  height, so the image covers ±6 m (more across, with a wide aspect) without
+  perspective distortion of the 1.7 m tall humans;
+- robot: ``scout_mini/``, its model's free joint replaced by one on the
+  attachment frame (the dm_control recipe); its ``chase`` camera is kept
+  (``scout_mini/chase``);
+- humans: ``human_<i>/``, attached at the origin, so their slide joints read
+  world x and y; one contact sensor per human counts the contacts between
+  that human and any geom of the robot.
+
+The model is built once per world (N is fixed); ``CrowdScene.reset`` only
+restores the ``home`` keyframe (qpos/qvel/ctrl/act; it also clears time,
+warnings and the solver's warm start), places the bodies and calls
+``mj_forward``. Every id and address is
+looked up by name once, here, and exposed as named numpy views into
+``MjData`` (dm_control's named-physics habit) so the world never does index
+arithmetic of its own.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+
+import mujoco
+import numpy as np
+
+from mjcrowd.control import yaw_from_quat
+from mjcrowd.robots import human_constants as human
+from mjcrowd.robots import scout_mini_constants as scout
+
+TIMESTEP = 0.002  # s; 0.005 under-predicts skid-steer turning (DESIGN.md)
+FLOOR_FRICTION = 0.5
+ARENA_HALF_WIDTH = 6.0  # m, what the top_down camera covers around the centre
+TOP_DOWN_HEIGHT = 10.0  # m, above the 1.7 m humans
+OFFSCREEN_SIZE = (1280, 960)  # largest off-screen frame the renderer may ask for
+
+ROBOT_MODEL = "scout_mini"  # the attached model's name: the prefix of its elements
+ROBOT_ROOT_JOINT = "root"  # the free joint on the attachment frame
+TOP_DOWN_CAMERA = scout.TOP_DOWN_CAMERA
+CHASE_CAMERA = f"{ROBOT_MODEL}/{scout.CHASE_CAMERA}"
+HOME_KEYFRAME = scout.HOME_KEYFRAME
+
+# Clothes colours, one per human (cycled): tab10 without the robot-like greys.
+HUMAN_COLOURS = (
+    (0.12, 0.47, 0.71, 1), (1.00, 0.50, 0.05, 1), (0.17, 0.63, 0.17, 1),
+    (0.84, 0.15, 0.16, 1), (0.58, 0.40, 0.74, 1), (0.55, 0.34, 0.29, 1),
+    (0.89, 0.47, 0.76, 1), (0.74, 0.74, 0.13, 1), (0.09, 0.75, 0.81, 1),
+)
+
+
+def human_model_name(index: int) -> str:
+    return f"human_{index}"
+
+
+def _mjcf():
+    """dm_control.mjcf, imported on first use (it takes ~0.5 s; importing it
+    probes GLFW, which warns on a machine without a display)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*DISPLAY")
+        from dm_control import mjcf
+    return mjcf
+
+
+def robot_home_height() -> float:
+    """Root height of the robot resting on the floor (its ``home`` keyframe)."""
+    key = _mjcf().from_path(str(scout.XML_PATH)).find("key", scout.HOME_KEYFRAME)
+    return float(key.qpos[2])
+
+
+def _arena():
+    mjcf = _mjcf()
+    arena = mjcf.RootElement(model="mjcrowd")
+    arena.compiler.angle = "radian"
+    arena.option.timestep = TIMESTEP
+    arena.option.integrator = "implicitfast"
+    # Near/far clipping planes scale with the extent: the whole arena.
+    arena.statistic.center = (0.0, 0.0, 0.5)
+    arena.statistic.extent = 2 * ARENA_HALF_WIDTH
+    arena.visual.headlight.diffuse = (0.6, 0.6, 0.6)
+    arena.visual.headlight.ambient = (0.3, 0.3, 0.3)
+    arena.visual.headlight.specular = (0.0, 0.0, 0.0)
+    getattr(arena.visual, "global").offwidth = OFFSCREEN_SIZE[0]
+    getattr(arena.visual, "global").offheight = OFFSCREEN_SIZE[1]
+    arena.asset.add(
+        "texture", name="skybox", type="skybox", builtin="gradient",
+        rgb1=(0.3, 0.5, 0.7), rgb2=(0.0, 0.0, 0.0), width=512, height=3072,
+    )
+    grid = arena.asset.add(
+        "texture", name="groundplane", type="2d", builtin="checker", mark="edge",
+        rgb1=(0.2, 0.3, 0.4), rgb2=(0.1, 0.2, 0.3), markrgb=(0.8, 0.8, 0.8), width=300, height=300,
+    )
+    floor_material = arena.asset.add(
+        "material", name="groundplane", texture=grid, texuniform=True, texrepeat=(1, 1), reflectance=0.2,
+    )
+    arena.worldbody.add("light", name="sun", pos=(0.0, 0.0, 8.0), dir=(0.0, 0.0, -1.0), directional=True)
+    # A plane collides everywhere; its size only limits what is drawn. Masks
+    # 1/1: only the wheels touch it (humans and chassis do not).
+    arena.worldbody.add(
+        "geom", name="floor", type="plane", size=(2 * ARENA_HALF_WIDTH, 2 * ARENA_HALF_WIDTH, 0.05),
+        material=floor_material, friction=(FLOOR_FRICTION, 0.005, 0.0001), contype=1, conaffinity=1,
+    )
+    arena.worldbody.add(
+        "camera", name=TOP_DOWN_CAMERA, pos=(0.0, 0.0, TOP_DOWN_HEIGHT), xyaxes=(1, 0, 0, 0, 1, 0),
+        projection="orthographic", fovy=2 * ARENA_HALF_WIDTH,
+    )
+    return arena
+
+
+def _robot():
+    robot = _mjcf().from_path(str(scout.XML_PATH))
+    assert robot.model == ROBOT_MODEL, robot.model
+    # dm_control recipe: the free joint goes on the attachment frame; the
+    # model's own keyframe would no longer match its qpos, the scene has one.
+    robot.find("joint", scout.ROOT_JOINT).remove()
+    robot.find("key", scout.HOME_KEYFRAME).remove()
+    # The frame's free joint then reads the root body's pose itself: its
+    # position is the robot centre, its height the home keyframe's.
+    robot.find("body", scout.ROOT_BODY).pos = (0.0, 0.0, 0.0)
+    return robot
+
+
+def _human(index: int):
+    body = _mjcf().from_path(str(human.XML_PATH))
+    body.model = human_model_name(index)
+    body.find("key", "home").remove()
+    body.find("material", "clothes").rgba = HUMAN_COLOURS[index % len(HUMAN_COLOURS)]
+    return body
+
+
+def build_mjcf(n_humans: int):
+    """The scene as a dm_control ``mjcf.RootElement`` (edit it, then compile)."""
+    if not isinstance(n_humans, int) or n_humans < 0:
+        raise ValueError(f"n_humans must be a non-negative integer, got {n_humans!r}")
+    arena = _arena()
+    robot = _robot()
+    arena.worldbody.attach(robot).add("freejoint", name=ROBOT_ROOT_JOINT)
+    robot_body = robot.find("body", scout.ROOT_BODY)
+    home_qpos = [0.0, 0.0, robot_home_height(), 1.0, 0.0, 0.0, 0.0] + [0.0] * len(scout.WHEEL_JOINTS)
+    for index in range(n_humans):
+        body = _human(index)
+        arena.worldbody.attach(body)
+        arena.sensor.add(
+            "contact", name=f"{human_model_name(index)}_contact", subtree1=robot_body,
+            body2=body.find("body", human.BODY), data="found",
+        )
+        home_qpos += [0.0, 0.0]
+    arena.keyframe.add("key", name=HOME_KEYFRAME, qpos=home_qpos)
+    return arena
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled_xml(n_humans: int) -> tuple[str, tuple]:
+    """Composing with mjcf costs ~50 ms; the XML is cached per crowd size."""
+    arena = build_mjcf(n_humans)
+    return arena.to_xml_string(), tuple(arena.get_assets().items())
+
+
+def build_model(n_humans: int) -> mujoco.MjModel:
+    xml, assets = _compiled_xml(n_humans)
+    return mujoco.MjModel.from_xml_string(xml, dict(assets))
+
+
+def _contiguous(addresses: list[int], what: str) -> slice:
+    """The slice covering ``addresses``; they must be consecutive."""
+    start = addresses[0] if addresses else 0
+    if list(addresses) != list(range(start, start + len(addresses))):
+        raise RuntimeError(f"{what} addresses are not contiguous: {addresses}")
+    return slice(start, start + len(addresses))
+
+
+class CrowdScene:
+    """A compiled scene with named views into its ``MjData``.
+
+    Views (numpy arrays sharing ``data``'s memory, valid for its lifetime):
+    ``robot_qpos`` (7: x, y, z, qw, qx, qy, qz), ``robot_qvel`` (6: world
+    linear velocity, body-frame angular velocity), ``wheel_qvel`` (4),
+    ``wheel_ctrl`` (4), ``human_qpos``/``human_qvel``/``human_ctrl`` (N, 2),
+    ``human_contacts`` (N,: contacts found between human i and the robot,
+    as of the latest physics step).
+    """
+
+    def __init__(self, n_humans: int) -> None:
+        self.n_humans = n_humans
+        self.model = model = build_model(n_humans)
+        self.data = data = mujoco.MjData(model)
+        self.timestep = float(model.opt.timestep)
+        self.home_key = model.key(HOME_KEYFRAME).id
+        self.robot_home_height = float(model.key_qpos[self.home_key][2])
+        self.camera_names = (TOP_DOWN_CAMERA, CHASE_CAMERA)
+        self.top_down_camera = TOP_DOWN_CAMERA
+        self.chase_camera = CHASE_CAMERA
+
+        # The attachment frame compiles to a body ("scout_mini/") holding the
+        # free joint, with the robot's root body at its origin; find the joint
+        # through the root body rather than by dm_control's naming of it.
+        self.robot_body_id = model.body(f"{ROBOT_MODEL}/{scout.ROOT_BODY}").id
+        frame_body = int(model.body_rootid[self.robot_body_id])
+        free = model.jnt_type[model.body_jntadr[frame_body]] == mujoco.mjtJoint.mjJNT_FREE
+        if model.body_jntnum[frame_body] != 1 or not free:
+            raise RuntimeError(f"{ROBOT_MODEL}/{scout.ROOT_BODY} is not carried by a single free joint")
+        body_pos, body_quat = model.body_pos[self.robot_body_id], model.body_quat[self.robot_body_id]
+        if np.any(body_pos) or np.any(body_quat != (1.0, 0.0, 0.0, 0.0)):
+            raise RuntimeError(f"{ROBOT_MODEL}/{scout.ROOT_BODY} must sit at its free joint's origin")
+        root = model.joint(int(model.body_jntadr[frame_body]))
+        qpos0, dof0 = int(root.qposadr[0]), int(root.dofadr[0])
+        wheels = [model.joint(f"{ROBOT_MODEL}/{name}") for name in scout.WHEEL_JOINTS]
+        wheel_dofs = _contiguous([int(j.dofadr[0]) for j in wheels], "wheel dof")
+        wheel_qpos = _contiguous([int(j.qposadr[0]) for j in wheels], "wheel qpos")
+        wheel_act = _contiguous(
+            [model.actuator(f"{ROBOT_MODEL}/{name}").id for name in scout.WHEEL_ACTUATORS], "wheel actuator"
+        )
+        self.robot_geom_ids = np.flatnonzero(model.body_rootid[model.geom_bodyid] == frame_body)
+
+        names = [human_model_name(i) for i in range(n_humans)]
+        joint_names = [f"{n}/{j}" for n in names for j in human.JOINTS]
+        human_qpos = _contiguous([int(model.joint(j).qposadr[0]) for j in joint_names], "human qpos")
+        human_dofs = _contiguous([int(model.joint(j).dofadr[0]) for j in joint_names], "human dof")
+        human_act = _contiguous(
+            [model.actuator(f"{n}/{a}").id for n in names for a in human.ACTUATORS], "human actuator"
+        )
+        contacts = _contiguous(
+            [int(model.sensor(f"{n}_contact").adr[0]) for n in names], "human contact sensor"
+        )
+        self.human_body_ids = np.array([model.body(f"{n}/{human.BODY}").id for n in names], dtype=int)
+        self.human_geom_ids = np.array([model.geom(f"{n}/{human.COLLISION_GEOM}").id for n in names], dtype=int)
+
+        # Address blocks, for logs of whole qpos/qvel rows.
+        self.robot_xy_adr = slice(qpos0, qpos0 + 2)
+        self.robot_linvel_adr = slice(dof0, dof0 + 3)
+        self.robot_yaw_rate_adr = dof0 + 5
+        self.wheel_dof_adr = wheel_dofs
+        self.human_qpos_adr = human_qpos
+        self.human_dof_adr = human_dofs
+
+        self.robot_qpos = data.qpos[qpos0:qpos0 + 7]
+        self.robot_qvel = data.qvel[dof0:dof0 + 6]
+        self.wheel_qpos = data.qpos[wheel_qpos]
+        self.wheel_qvel = data.qvel[wheel_dofs]
+        self.wheel_ctrl = data.ctrl[wheel_act]
+        self.human_qpos = data.qpos[human_qpos].reshape(n_humans, 2)
+        self.human_qvel = data.qvel[human_dofs].reshape(n_humans, 2)
+        self.human_ctrl = data.ctrl[human_act].reshape(n_humans, 2)
+        self.human_contacts = data.sensordata[contacts]
+
+    # -- named physics queries ----------------------------------------------
+
+    def reset(self, robot_xy, robot_heading: float, human_xy) -> None:
+        """Everything at rest: the robot on the floor at ``robot_xy`` facing
+        ``robot_heading``, the humans at ``human_xy`` (N, 2)."""
+        model, data = self.model, self.data
+        # The home keyframe: qvel, ctrl and act all zero. Resetting clears
+        # time, warnings and the solver's warm start too, so an episode does
+        # not depend on the one before it (eval workers reuse their world).
+        mujoco.mj_resetDataKeyframe(model, data, self.home_key)
+        half = 0.5 * float(robot_heading)
+        x, y = robot_xy
+        self.robot_qpos[:] = (x, y, self.robot_home_height, math.cos(half), 0.0, 0.0, math.sin(half))
+        self.human_qpos[:] = human_xy
+        mujoco.mj_forward(model, data)
+
+    def robot_position(self) -> np.ndarray:
+        return self.robot_qpos[:2].copy()
+
+    def robot_velocity(self) -> np.ndarray:
+        """World-frame planar velocity of the robot's origin."""
+        return self.robot_qvel[:2].copy()
+
+    def robot_heading(self) -> float:
+        return yaw_from_quat(self.robot_qpos[3:7].tolist())
+
+    def human_positions(self) -> np.ndarray:
+        return self.human_qpos.copy()
+
+    def human_velocities(self) -> np.ndarray:
+        return self.human_qvel.copy()
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised since the last reset, by name."""
+        counts = self.data.warning.number
+        return {mujoco.mjtWarning(i).name: int(c) for i, c in enumerate(counts) if c}

@@ -1,0 +1,233 @@
+"""Off-screen GL backend selection, MuJoCo videos and the paper-style plots.
+
+GL tests skip (with the reason) only when no off-screen backend works at all;
+CI installs the Mesa packages, so they run there. Backend-selection cases run
+in subprocesses: MuJoCo binds its GL backend once per process, at import.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjcrowd import gl, plots
+from mjcrowd.env import CrowdNavEnv
+from mjcrowd.policies import make_policy
+from mjcrowd.rollout import run_episode
+
+ROOT = Path(__file__).resolve().parents[1]
+# glvnd's libEGL reads its vendor list from here: a missing file = no EGL driver.
+NO_EGL_DRIVER = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}
+
+
+def _python(code: str, **env_changes) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    env.update({k: v for k, v in env_changes.items() if v is not None})
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=60)
+
+
+@pytest.fixture(scope="module")
+def gl_backend() -> str:
+    try:
+        return gl.check_rendering()
+    except RuntimeError as error:
+        pytest.skip(f"no off-screen GL backend works on this machine: {error}")
+
+
+# -- backend selection (subprocesses) ------------------------------------------
+
+
+def test_bad_mujoco_gl_value_gives_clear_error():
+    result = _python("import mjcrowd.render", MUJOCO_GL="bogus")
+    assert result.returncode != 0
+    message = result.stderr.splitlines()[-1]
+    assert "RuntimeError: MUJOCO_GL='bogus' is not a GL backend" in message
+    assert "libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libgbm1" in message and "libosmesa6" in message
+
+
+def test_forced_backend_that_cannot_render_names_what_was_tried(gl_backend):
+    result = _python("from mjcrowd import gl; gl.check_rendering()", MUJOCO_GL="egl", **NO_EGL_DRIVER)
+    if result.returncode == 0:
+        pytest.skip("this libEGL ignores __EGL_VENDOR_LIBRARY_FILENAMES (not glvnd)")
+    assert "RuntimeError: MuJoCo off-screen rendering does not work with MUJOCO_GL='egl' (set by the user)" in result.stderr
+    assert "Tried: MUJOCO_GL=egl" in result.stderr
+    assert "apt-get install libegl1" in result.stderr and "libosmesa6" in result.stderr
+
+
+def test_default_is_egl_with_osmesa_as_fallback(gl_backend):
+    code = "from mjcrowd import gl; print(gl.select_backend(), gl.check_rendering()); print(gl.describe())"
+    default = _python(code)
+    assert default.returncode == 0, default.stderr
+    if gl.probe_egl() == "":
+        assert default.stdout.startswith("egl egl")
+    fallback = _python(code, **NO_EGL_DRIVER)
+    if gl.probe_osmesa() != "":
+        pytest.skip(f"OSMesa is not installed here: {gl.probe_osmesa()}")
+    assert fallback.returncode == 0, fallback.stderr
+    first = fallback.stdout.splitlines()[0]
+    if first == "egl egl":
+        pytest.skip("this libEGL ignores __EGL_VENDOR_LIBRARY_FILENAMES (not glvnd)")
+    assert first == "osmesa osmesa"
+    assert "egl: no EGL device" in fallback.stdout
+
+
+def test_mujoco_imported_first_is_switched_to_the_offscreen_backend(gl_backend):
+    result = _python("import mujoco\nfrom mjcrowd import gl\nprint(gl.check_rendering())\nprint(gl.describe())")
+    assert result.returncode == 0, result.stderr
+    assert "imported before a backend was chosen" in result.stdout
+
+
+def test_user_set_backend_is_kept(gl_backend):
+    result = _python("from mjcrowd import gl; print(gl.select_backend())", MUJOCO_GL=gl_backend)
+    assert result.stdout.strip() == gl_backend
+
+
+# -- videos ----------------------------------------------------------------------
+
+
+def _read_video(path: Path) -> list[np.ndarray]:
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    width, height = meta["size"]
+    return [np.frombuffer(frame, np.uint8).reshape(height, width, 3) for frame in reader]
+
+
+@pytest.fixture(scope="module")
+def mujoco_env():
+    env = CrowdNavEnv(world="mujoco", n_humans=5)
+    yield env
+    env.close()
+
+
+def test_record_episode_writes_an_mp4_with_one_frame_per_control_step(gl_backend, mujoco_env, tmp_path):
+    from mjcrowd.render import record_episode
+
+    path = tmp_path / "episode.mp4"
+    recording = record_episode(mujoco_env, make_policy("straight"), seed=1000, path=path, width=320, height=240)
+    assert path.is_file() and path.stat().st_size > 1000
+    steps = recording.record.steps
+    assert recording.frames == steps + 1 == len(recording.trajectory)
+    frames = _read_video(path)
+    assert len(frames) == steps + 1
+    assert frames[0].shape == (240, 320, 3)
+    for frame in (frames[0], frames[-1]):
+        assert frame.std() > 10.0  # not blank
+    assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 1.0  # things moved
+    # Rendering only reads the physics: the same case without a camera ends the same.
+    assert run_episode(mujoco_env, make_policy("straight"), seed=1000) == recording.record
+
+
+def test_overlays_and_cameras(gl_backend, mujoco_env, tmp_path):
+    import imageio.v3 as iio
+
+    from mjcrowd.render import Overlay, VideoRecorder, find_camera
+
+    model, data = mujoco_env.unwrapped.world.model, mujoco_env.unwrapped.world.data
+    assert model.camera(find_camera(model, "chase")).name.endswith("/chase")
+    with pytest.raises(ValueError, match="no camera 'nope'.*top_down"):
+        find_camera(model, "nope")
+    mujoco_env.reset(seed=1000)
+    state = mujoco_env.unwrapped.world.state
+    trail = np.array([state.robot_position + [0.0, -0.5 * k] for k in range(4)][::-1])
+    humans = np.array([state.human_positions + [0.3 * k, 0.0] for k in range(4)])
+    overlay = Overlay(robot_trail=trail, human_trails=humans, goal=mujoco_env.unwrapped.scenario.robot_goal,
+                      target=state.robot_position + [0.0, 0.25], robot_position=state.robot_position, label="t = 0")
+    for camera in ("top_down", "chase"):
+        with VideoRecorder(model, data, camera) as recorder:  # 640×480, fast
+            plain, marked = recorder.render(), recorder.render(overlay)
+        assert plain.shape == (480, 640, 3) and plain.std() > 10.0
+        assert np.abs(plain.astype(int) - marked).mean() > 0.2, camera
+        iio.imwrite(tmp_path / f"{camera}.png", marked)
+    with VideoRecorder(model, data, "top_down", width=320, height=240, quality="smooth") as recorder:
+        assert recorder.render(overlay).shape == (240, 320, 3)
+
+
+def test_record_episode_needs_the_mujoco_world(tmp_path):
+    from mjcrowd.render import record_episode
+
+    with pytest.raises(ValueError, match="needs the MuJoCo world"):
+        record_episode(CrowdNavEnv(n_humans=2), make_policy("orca"), 1000, tmp_path / "x.mp4")
+
+
+# -- plots -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def holonomic_episode():
+    env = CrowdNavEnv(n_humans=5)
+    trajectories = {}
+    for name in ("orca", "straight"):
+        trajectory: list = []
+        record = run_episode(env, make_policy(name), seed=1000, trajectory=trajectory)
+        trajectories[f"{name}: {record.outcome}"] = trajectory
+    return trajectories, env.unwrapped.scenario.robot_goal
+
+
+def _assert_png(path: Path) -> None:
+    import imageio.v3 as iio
+
+    assert path.suffix == ".png" and path.is_file() and path.stat().st_size > 10_000
+    image = iio.imread(path)
+    assert image.ndim == 3 and image.shape[0] > 200 and image.std() > 5.0
+
+
+def test_plots_write_pngs_for_a_holonomic_episode(holonomic_episode, tmp_path):
+    trajectories, goal = holonomic_episode
+    trajectory = next(iter(trajectories.values()))
+    _assert_png(plots.plot_trajectory(trajectory, tmp_path / "trajectory.png", goal=goal, title="orca"))
+    _assert_png(plots.plot_trajectory(trajectory, tmp_path / "all_times.png", goal=goal, time_labels="all"))
+    _assert_png(plots.plot_trajectory_panels(trajectories, tmp_path / "panels.png", goal=goal))
+    k = len(trajectory) // 2
+    state = trajectory[k][0]
+    weights = np.linspace(1.0, 2.0, len(state.human_positions) + 1)
+    _assert_png(plots.plot_attention(state, weights / weights.sum(), tmp_path / "attention.png", goal=goal,
+                                     future=trajectory[k + 1:k + 6]))
+    samples = np.array([[0.2, 0.1], [0.0, 0.25], [-0.15, 0.15], [0.1, -0.1]])
+    _assert_png(plots.plot_sampled_points(state.robot_position, samples, [0.1, 0.5, -0.2, 0.0], 1,
+                                          tmp_path / "samples.png", state=state, goal=goal, reach=0.25))
+    with pytest.raises(ValueError, match="N \\+ 1 = 6"):
+        plots.plot_attention(state, [0.5, 0.5], tmp_path / "bad.png")
+
+
+class _Decides(type(make_policy("straight"))):
+    """Straight to the goal, with a made-up SacgnnPolicy-style last_decision."""
+
+    def act(self, observation):
+        action = super().act(observation)
+        n = len(observation["humans"])
+        samples = np.stack([action, action * 0.5, -action, action[::-1]])
+        self.last_decision = {"attention": np.full(n + 1, 1 / (n + 1)), "action": action,
+                              "samples": samples, "scores": np.array([0.3, 0.1, -0.5, 0.0])}
+        return action
+
+
+def test_decision_recorder_keeps_one_decision_per_step():
+    policy = plots.DecisionRecorder(_Decides())
+    trajectory: list = []
+    record = run_episode(CrowdNavEnv(n_humans=2), policy, seed=1000, trajectory=trajectory)
+    assert len(policy.decisions) == record.steps == len(trajectory) - 1
+    assert np.allclose(policy.decisions[0]["action"], trajectory[1][1])
+
+
+def test_make_figures_writes_every_figure(tmp_path):
+    paths = plots.make_figures(CrowdNavEnv(n_humans=3), {"ORCA": make_policy("orca"), "SH-SACGNN": _Decides()},
+                               seed=1000, out_dir=tmp_path)
+    assert sorted(paths) == ["attention_SH-SACGNN", "samples_SH-SACGNN", "trajectories",
+                             "trajectory_ORCA", "trajectory_SH-SACGNN"]
+    for path in paths.values():
+        _assert_png(path)
+
+
+def test_plot_colours_match_the_humans_clothes_in_the_mujoco_scene():
+    from mjcrowd.worlds.scene import HUMAN_COLOURS
+
+    assert np.allclose(plots.HUMAN_COLORS, HUMAN_COLOURS)
