@@ -333,7 +333,9 @@ class TwistTracker:
         omega_ref = command[1] + cfg.twist_omega.kp * omega_error + self._omega_integral
         wheels = skid_steer_wheel_speeds(v_ref, omega_ref, self.drive)
         # Anti-windup: hold the integrals while a wheel sits at its limit.
-        if np.max(np.abs(wheels)) < self.drive.wheel_speed_max * (1.0 - 1e-9):
+        # (Left and right pairs are equal: two Python abs calls are cheaper
+        # than numpy on a 4-vector, and this runs 100 times per second per env.)
+        if max(abs(wheels[0]), abs(wheels[1])) < self.drive.wheel_speed_max * (1.0 - 1e-9):
             self._v_integral = _clip(
                 self._v_integral + cfg.twist_v.ki * v_error * cfg.dt, cfg.twist_v.integral_limit
             )
