@@ -7,7 +7,7 @@ import json
 import os
 import sys
 
-from mjcrowd.config import COLLISION_CHECKS, REWARDS, SCENARIOS, WORLDS
+from mjcrowd.config import COLLISION_CHECKS, COLLISION_SOURCES, REWARDS, SCENARIOS, WORLDS
 
 
 def _add_env_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,6 +19,8 @@ def _add_env_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=24.0, help="seconds (default 24, = CrowdNav's 25)")
     parser.add_argument("--history-len", type=int, default=3)
     parser.add_argument("--collision-check", default="continuous", choices=COLLISION_CHECKS)
+    parser.add_argument("--collision-source", default="auto", choices=COLLISION_SOURCES,
+                        help="what ends an episode: auto = disc (holonomic) / either disc or contact (mujoco)")
 
 
 def _env_kwargs(args) -> dict:
@@ -31,6 +33,7 @@ def _env_kwargs(args) -> dict:
         "time_limit": args.time_limit,
         "history_len": args.history_len,
         "collision_check": args.collision_check,
+        "collision_source": args.collision_source,
     }
 
 

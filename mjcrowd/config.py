@@ -128,10 +128,13 @@ WORLDS = ("holonomic", "mujoco")
 # in the step. "crowdnav": CrowdNav's check, which moves each human with its
 # previous velocity (kept to reproduce CrowdNav's numbers exactly).
 COLLISION_CHECKS = ("continuous", "crowdnav")
-# What ends an episode as a collision: "disc" (the benchmark discs overlap,
-# comparable across worlds), "contact" (MuJoCo geoms touch; physical worlds
-# only) or "either".
-COLLISION_SOURCES = ("disc", "contact", "either")
+# What ends an episode as a collision: "disc" (the benchmark discs overlap),
+# "contact" (MuJoCo geoms touch; physical worlds only), "either", or "auto":
+# "disc" in the holonomic world, "either" in a physical one. In MuJoCo a human
+# that walks into the robot is stopped by the chassis (whose corners reach
+# 0.42 m, past the 0.3 m disc) before the discs overlap, so the disc alone
+# would miss most real collisions.
+COLLISION_SOURCES = ("auto", "disc", "contact", "either")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,7 +154,7 @@ class EnvConfig:
     time_limit: float = 24.0
     history_len: int = 3
     collision_check: str = "continuous"
-    collision_source: str = "disc"
+    collision_source: str = "auto"
     dt: float = CONTROL_DT
     robot: AgentConfig = AgentConfig()
     human: AgentConfig = AgentConfig()
@@ -165,7 +168,7 @@ class EnvConfig:
         _choice("world", self.world, WORLDS)
         _choice("collision_source", self.collision_source, COLLISION_SOURCES)
         _require(
-            self.world != "holonomic" or self.collision_source == "disc",
+            self.world != "holonomic" or self.collision_source in ("auto", "disc"),
             f"collision_source {self.collision_source!r} needs a physical world; the holonomic world has no contacts",
         )
         _require(isinstance(self.tracking, TrackingConfig), "tracking must be a mjcrowd.control.TrackingConfig")
@@ -192,6 +195,12 @@ class EnvConfig:
             circle_radius=self.circle_radius,
             square_width=self.square_width,
         )
+
+    @property
+    def effective_collision_source(self) -> str:
+        if self.collision_source != "auto":
+            return self.collision_source
+        return "disc" if self.world == "holonomic" else "either"
 
     @property
     def max_steps(self) -> int:

@@ -79,8 +79,8 @@ class CrowdNavEnv(gym.Env):
     0.2 without collision or success), ``human_collisions`` (human pairs
     overlapping after the step; only counted), ``disc_collision`` and
     ``contact`` (the two kinds of robot–human collision; ``collision_source``
-    picks which ends the episode, "disc" by default; the holonomic world has
-    no contacts), ``reward_terms``, ``time``, ``case_seed``.
+    picks which ends the episode: by default the disc in the holonomic world,
+    which has no contacts, and either of them in the MuJoCo world), ``reward_terms``, ``time``, ``case_seed``.
 
     ## Starting state
     ``reset(seed=s)`` plays the case drawn from seed ``s``: test case i is
@@ -128,6 +128,7 @@ class CrowdNavEnv(gym.Env):
             config=config.orca,
             dt=config.dt,
         )
+        self._collision_source = config.effective_collision_source
         self._history = HistoryBuffer(n + 1, h)
         self._pair_i, self._pair_j = np.triu_indices(n, k=1)
         self._goal = np.zeros(2)
@@ -191,9 +192,10 @@ class CrowdNavEnv(gym.Env):
         else:
             gap = float(report.min_gap.min())
         disc_collision = gap < 0.0
-        if config.collision_source == "disc":
+        source = self._collision_source
+        if source == "disc":
             collided = disc_collision
-        elif config.collision_source == "contact":
+        elif source == "contact":
             collided = report.contact
         else:
             collided = disc_collision or report.contact

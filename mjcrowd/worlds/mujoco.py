@@ -18,11 +18,13 @@ Collisions. ``StepReport.min_gap[i]`` is the smallest gap between the robot
 disc and human i's disc (benchmark radii, 0.3 m each, from the config),
 sampled at every control tick including the start of the step (every 10 ms).
 ``StepReport.contact`` is True when any robot geom touched any human geom at
-any tick (MuJoCo contact sensors). **By default an episode ends on the disc
-check** (``EnvConfig.collision_source="disc"``), so outcomes are comparable
-with the holonomic world; the contact is reported in ``info["contact"]``
-either way, and ``collision_source="contact"`` or ``"either"`` lets it end
-the episode instead. The chassis (0.58 x 0.38 m plus wheels) does not fill
+any tick (MuJoCo contact sensors). **By default an episode in this world ends
+on either of them** (``EnvConfig.collision_source="auto"``): a human walking
+into the robot is stopped by the chassis, often before the discs overlap, so
+the disc alone misses most real collisions (ORCA, 5 humans, 500 test cases:
+contact in 75 % of the episodes, disc overlap in 18 %). ``collision_source=
+"disc"`` scores like the holonomic world; both flags are in ``info`` either
+way. The chassis (0.58 x 0.38 m plus wheels) does not fill
 the disc exactly: a human can touch a wheel from the side just before the
 discs overlap, or overlap the disc just ahead of the bumper untouched.
 

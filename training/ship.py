@@ -1,0 +1,67 @@
+"""Copy a run's best checkpoint into training/checkpoints/ and list it in the manifest.
+
+    python -m training.ship runs/sh-sacgnn_h5_seed0
+
+The shipped file is the inference checkpoint (encoder, actor, selection
+network; no critics or optimiser state), so it stays small.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from mjcrowd.policies.checkpoint import load_checkpoint, load_model
+from mjcrowd.policies.shipped import CHECKPOINT_DIR, MANIFEST
+
+
+def ship(run_dir: str | Path, world: str = "holonomic") -> dict:
+    run_dir = Path(run_dir)
+    best = run_dir / "best.pt"
+    model, payload = load_model(best)  # refuses a corrupt or mismatched file
+    config = json.loads((run_dir / "config.json").read_text())
+    latest = load_checkpoint(run_dir / "latest.pt")["training"]["state"]
+    validation = list(csv.DictReader(open(run_dir / "validation.csv")))
+    best_row = max(validation, key=lambda r: float(r["success"]))
+    name = f"{model.config.variant}_h{model.config.n_humans}.pt"
+    CHECKPOINT_DIR.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(best, CHECKPOINT_DIR / name)
+    entry = {
+        "file": name,
+        "variant": model.config.variant,
+        "humans": model.config.n_humans,
+        "world": world,
+        "seed": config["seed"],
+        "il_episodes": config["il_episodes"],
+        "rl_episodes_planned": config["rl_episodes"],
+        "rl_episodes_at_checkpoint": int(payload.get("episodes", best_row["episodes"])),
+        "rl_episodes_trained": latest["episodes"],
+        "updates_per_step": config["updates_per_step"],
+        "validation_success": float(best_row["success"]),
+        "validation_collision": float(best_row["collision"]),
+        "validation_timeout": float(best_row["timeout"]),
+        "wall_time_h": round(latest["wall_time"] / 3600, 2),
+        "sha256": hashlib.sha256((CHECKPOINT_DIR / name).read_bytes()).hexdigest(),
+    }
+    entries = json.loads(MANIFEST.read_text())["checkpoints"] if MANIFEST.exists() else []
+    entries = [e for e in entries if e["file"] != name] + [entry]
+    MANIFEST.write_text(json.dumps({"checkpoints": sorted(entries, key=lambda e: e["file"])}, indent=2) + "\n")
+    return entry
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir")
+    parser.add_argument("--world", default="holonomic", help="the world the run trained in")
+    args = parser.parse_args(argv)
+    print(json.dumps(ship(args.run_dir, args.world), indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
