@@ -11,9 +11,9 @@ WORKERS ?= 2
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
 	@echo "make test      run the test suite (installs first if needed)"
-	@echo "make eval      ORCA baseline, 500 test cases, 5 and 10 humans -> $(OUT)/eval/"
+	@echo "make eval      ORCA and shipped SH-SACGNN, 500 test cases, both worlds, gap tables, video, figures -> $(OUT)/"
 	@echo "make bench     throughput benchmarks (prints steps/s)"
-	@echo "make video     render an example MuJoCo-world episode to $(OUT)/video/ (off-screen)"
+	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 
 $(BIN)/activate:
@@ -33,11 +33,17 @@ install: $(VENV)/.installed
 test: install
 	$(PY) -m pytest tests
 
+# The headline tables with nothing trained locally: ORCA and the shipped
+# SH-SACGNN checkpoint on the 500 test cases, in both worlds, with the gap
+# tables; then an example video and the figures.
 eval: install
-	$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans 5 --cases 500 --split test \
-		--world holonomic --workers $(WORKERS) --out $(OUT)/eval/orca_holonomic_h5
-	$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans 10 --cases 500 --split test \
-		--world holonomic --workers $(WORKERS) --out $(OUT)/eval/orca_holonomic_h10
+	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 5 --cases 500 --split test \
+		--workers $(WORKERS) --out $(OUT)/eval/orca_h5
+	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 10 --cases 500 --split test \
+		--workers $(WORKERS) --out $(OUT)/eval/orca_h10
+	$(BIN)/mjcrowd gap --policy sh-sacgnn --humans 5 --cases 500 --split test \
+		--workers $(WORKERS) --out $(OUT)/eval/sh-sacgnn_h5
+	$(MAKE) --no-print-directory video
 
 bench: install
 	$(PY) benchmarks/env_throughput.py
@@ -51,8 +57,8 @@ video: install
 		--out $(OUT)/video/orca_mujoco_h5_case3_top_down.mp4
 	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera chase \
 		--out $(OUT)/video/orca_mujoco_h5_case3_chase.mp4
-	$(BIN)/mjcrowd plot --policies orca straight --case 3 --humans 5 --world mujoco --out $(OUT)/figures/mujoco_case3
-	$(BIN)/mjcrowd plot --policies orca straight --case 3 --humans 5 --world holonomic --out $(OUT)/figures/holonomic_case3
+	$(BIN)/mjcrowd plot --policies orca sh-sacgnn --case 3 --humans 5 --world holonomic --out $(OUT)/figures/holonomic_case3
+	$(BIN)/mjcrowd plot --policies orca sh-sacgnn --case 3 --humans 5 --world mujoco --out $(OUT)/figures/mujoco_case3
 
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install

@@ -83,7 +83,7 @@ def format_gap_table(label: str, summaries: dict[str, dict], pairs: dict) -> str
         ("max human speed (m/s)", "human_speed_max", "{:.2f}", ""),
         ("episodes with contact", "episodes_with_contact", "{:.3f}", "robot and human geoms touched"),
         ("episodes with disc overlap", "episodes_with_disc_overlap", "{:.3f}", "benchmark discs (0.3 m) overlapped"),
-        ("collisions with contact", "collisions_with_contact", "{:d}", "of the MuJoCo collisions (disc ends them)"),
+        ("collisions with contact", "collisions_with_contact", "{:d}", "of the MuJoCo collisions"),
         ("collisions, disc only", "collisions_disc_only", "{:d}", "no geom contact"),
     ]
     for name, key, fmt, note in rows:
