@@ -53,8 +53,8 @@ bench: install
 	$(PY) benchmarks/render_fps.py
 
 video: install
-	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera top_down \
-		--out $(OUT)/video/orca_mujoco_h5_case3_top_down.mp4
+	$(BIN)/mjcrowd video --policy sh-sacgnn --case 3 --humans 5 --world mujoco --camera top_down \
+		--out $(OUT)/video/sh-sacgnn_mujoco_h5_case3_top_down.mp4
 	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera chase \
 		--out $(OUT)/video/orca_mujoco_h5_case3_chase.mp4
 	$(BIN)/mjcrowd plot --policies orca sh-sacgnn --case 3 --humans 5 --world holonomic --out $(OUT)/figures/holonomic_case3
