@@ -32,18 +32,15 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
+from mjcrowd.config import DISCOMFORT_DIST
+from mjcrowd.palette import HUMAN_COLOURS
 from mjcrowd.policies.base import Policy
 
 # The robot is gold as in the paper; humans use tab10 without its grey, the
 # same colours as the humans' clothes in mjcrowd.worlds.scene (cycled).
 ROBOT_COLOR = (1.0, 0.78, 0.0, 1.0)
-HUMAN_COLORS = (
-    (0.12, 0.47, 0.71, 1), (1.00, 0.50, 0.05, 1), (0.17, 0.63, 0.17, 1),
-    (0.84, 0.15, 0.16, 1), (0.58, 0.40, 0.74, 1), (0.55, 0.34, 0.29, 1),
-    (0.89, 0.47, 0.76, 1), (0.74, 0.74, 0.13, 1), (0.09, 0.75, 0.81, 1),
-)
+HUMAN_COLORS = HUMAN_COLOURS
 GOAL_COLOR = "red"
-DISCOMFORT_DIST = 0.2  # m (mjcrowd.config.DISCOMFORT_DIST)
 _DPI = 150
 
 

@@ -228,6 +228,12 @@ def test_make_figures_writes_every_figure(tmp_path):
 
 
 def test_plot_colours_match_the_humans_clothes_in_the_mujoco_scene():
-    from mjcrowd.worlds.scene import HUMAN_COLOURS
+    import mujoco
 
-    assert np.allclose(plots.HUMAN_COLORS, HUMAN_COLOURS)
+    from mjcrowd.env import CrowdNavEnv
+
+    model = CrowdNavEnv(world="mujoco", n_humans=3).unwrapped.world.model
+    for i in range(3):
+        material = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, f"human_{i}/clothes")
+        assert material >= 0
+        np.testing.assert_allclose(model.mat_rgba[material], plots.human_color(i), atol=1e-6)

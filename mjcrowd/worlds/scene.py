@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from mjcrowd.control import yaw_from_quat
+from mjcrowd.palette import HUMAN_COLOURS
 from mjcrowd.robots import human_constants as human
 from mjcrowd.robots import scout_mini_constants as scout
 
@@ -50,11 +51,6 @@ CHASE_CAMERA = f"{ROBOT_MODEL}/{scout.CHASE_CAMERA}"
 HOME_KEYFRAME = scout.HOME_KEYFRAME
 
 # Clothes colours, one per human (cycled): tab10 without the robot-like greys.
-HUMAN_COLOURS = (
-    (0.12, 0.47, 0.71, 1), (1.00, 0.50, 0.05, 1), (0.17, 0.63, 0.17, 1),
-    (0.84, 0.15, 0.16, 1), (0.58, 0.40, 0.74, 1), (0.55, 0.34, 0.29, 1),
-    (0.89, 0.47, 0.76, 1), (0.74, 0.74, 0.13, 1), (0.09, 0.75, 0.81, 1),
-)
 
 
 def human_model_name(index: int) -> str:
