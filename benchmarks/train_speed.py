@@ -12,10 +12,15 @@ present (the update figures then come from the GPU).
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
+
+# training/ lives beside the package, not inside it: import it from the repository root.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mjcrowd.policies.networks import NetworkConfig
 from training.collector import VecCollector
