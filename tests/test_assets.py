@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from physics_checks import step_under_noisy_controls, warnings
 from mjcrowd.control import yaw_from_quat
 from mjcrowd.robots import human_constants as human
 from mjcrowd.robots import scout_mini_constants as scout
@@ -52,13 +53,6 @@ def robot_scene(humans: dict[str, tuple[float, float]] | None = None, wall_x: fl
     return model, data
 
 
-def warnings(data: mujoco.MjData) -> dict[str, int]:
-    return {
-        mujoco.mjtWarning(i).name: data.warning[i].number
-        for i in range(len(data.warning))
-        if data.warning[i].number
-    }
-
 
 def robot_twist(data: mujoco.MjData) -> tuple[float, float]:
     return data.sensor(scout.LINVEL_SENSOR).data[0], data.sensor(scout.ANGVEL_SENSOR).data[2]
@@ -79,13 +73,7 @@ SCENES = {
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_scene_steps_one_second_under_noisy_controls(scene):
     model, data = SCENES[scene]()
-    rng = np.random.default_rng(0)
-    low, high = model.actuator_ctrlrange.T
-    for _ in range(round(1.0 / model.opt.timestep)):
-        data.ctrl[:] = rng.uniform(low, high)
-        mujoco.mj_step(model, data)
-    assert warnings(data) == {}
-    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+    step_under_noisy_controls(model, data, np.random.default_rng(0))
 
 
 def test_constants_match_the_model():

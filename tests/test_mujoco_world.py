@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from physics_checks import step_under_noisy_controls, warnings
 from mjcrowd.config import EnvConfig
 from mjcrowd.control import TrackingConfig
 from mjcrowd.env import CrowdNavEnv
@@ -43,9 +44,6 @@ def scenario(human_starts, human_goals=None, robot_start=ROBOT_START, robot_goal
     )
 
 
-def warnings(data: mujoco.MjData) -> dict[str, int]:
-    return {mujoco.mjtWarning(i).name: int(n) for i, n in enumerate(data.warning.number) if n}
-
 
 # -- suite checks ------------------------------------------------------------
 
@@ -62,13 +60,7 @@ def test_scene_steps_one_second_under_noisy_controls(n_humans):
     angles = np.linspace(0.0, 2 * np.pi, n_humans, endpoint=False)
     scene.reset((0.0, 0.0), math.pi / 2, 2.0 * np.column_stack([np.cos(angles), np.sin(angles)]))
     model, data = scene.model, scene.data
-    rng = np.random.default_rng(n_humans)
-    low, high = model.actuator_ctrlrange.T
-    for _ in range(round(1.0 / model.opt.timestep)):
-        data.ctrl[:] = rng.uniform(low, high)
-        mujoco.mj_step(model, data)
-    assert warnings(data) == {}
-    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+    step_under_noisy_controls(model, data, np.random.default_rng(n_humans))
 
 
 def test_scene_is_composed_as_specified():
