@@ -11,7 +11,7 @@ WORKERS ?= 2
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
 	@echo "make test      run the test suite (installs first if needed)"
-	@echo "make eval      ORCA and shipped SH-SACGNN, 500 test cases, both worlds, gap tables, video, figures -> $(OUT)/"
+	@echo "make eval      ORCA and every shipped checkpoint, 500 test cases, both worlds: tables, gap, video, figures -> $(OUT)/"
 	@echo "make bench     throughput benchmarks (prints steps/s)"
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
@@ -33,16 +33,21 @@ install: $(VENV)/.installed
 test: install
 	$(PY) -m pytest tests
 
-# The headline tables with nothing trained locally: ORCA and the shipped
-# SH-SACGNN checkpoint on the 500 test cases, in both worlds, with the gap
-# tables; then an example video and the figures.
+# The headline tables with nothing trained locally: ORCA and every shipped
+# checkpoint (training/checkpoints/manifest.json) on the 500 test cases, in
+# both worlds; then Tables I and II and the gap table (report.md, gap.png),
+# an example video and the figures.
 eval: install
 	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 5 --cases 500 --split test \
 		--workers $(WORKERS) --out $(OUT)/eval/orca_h5
 	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 10 --cases 500 --split test \
 		--workers $(WORKERS) --out $(OUT)/eval/orca_h10
-	$(BIN)/mjcrowd gap --policy sh-sacgnn --humans 5 --cases 500 --split test \
-		--workers $(WORKERS) --out $(OUT)/eval/sh-sacgnn_h5
+	$(PY) -m mjcrowd.policies.shipped | while read variant humans world; do \
+		suffix=$$( [ "$$world" = holonomic ] || echo "_trained-$$world" ); \
+		$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world --cases 500 --split test \
+			--workers $(WORKERS) --out $(OUT)/eval/$${variant}_h$${humans}$$suffix || exit 1; \
+	done
+	$(BIN)/mjcrowd report --dir $(OUT)/eval
 	$(MAKE) --no-print-directory video
 
 bench: install

@@ -44,6 +44,8 @@ def _policy_kwargs(args) -> dict:
         return {"safety_space": args.safety_space}
     if args.policy in TRAINED:
         kwargs = {"n_humans": args.humans, "checkpoint": args.checkpoint}
+        if args.trained_world != "holonomic":
+            kwargs["trained_world"] = args.trained_world
         if args.deterministic:
             kwargs["deterministic"] = True
         return kwargs
@@ -124,10 +126,21 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from mjcrowd.report import write_report
+
+    text, figure = write_report(args.dir)
+    print(text)
+    print(f"wrote {os.path.join(args.dir, 'report.md')} and {figure}")
+    return 0
+
+
 def _add_case_arguments(parser: argparse.ArgumentParser, policy_required: bool = True) -> None:
     parser.add_argument("--policy", required=policy_required, help="orca, straight, sh-sacgnn, h-sacgnn or sacgnn")
     parser.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space (m)")
     parser.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
+    parser.add_argument("--trained-world", default="holonomic", choices=WORLDS,
+                        help="trained policies: the shipped checkpoint trained (fine-tuned) in this world")
     parser.add_argument("--deterministic", action="store_true", help="trained policies: the actor's mean action")
     parser.add_argument("--cases", type=int, default=500)
     parser.add_argument("--split", default="test", help="val (seeds 0-99), test (1000-1499) or train (2000+)")
@@ -170,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", required=True, help="output directory")
     _add_env_arguments(plot)
     plot.set_defaults(func=_cmd_plot)
+
+    report = sub.add_parser("report", help="Tables I and II and the gap table from the gap runs in a directory")
+    report.add_argument("--dir", default="outputs/eval", help="directory whose */gap.json to gather")
+    report.set_defaults(func=_cmd_report)
     return parser
 
 

@@ -134,3 +134,37 @@ def test_bad_training_config_names_the_field():
     assert main(["--variant", "rgl"]) == 2
     config = parse_args(["--variant", "h-sacgnn", "--n-humans", "10", "--rl-episodes", "5"])
     assert config.out == "runs/h-sacgnn_h10_seed0" and config.rl_episodes == 5
+
+
+def test_fine_tuning_in_mujoco_starts_from_another_run(tmp_path):
+    _run(tmp_path, n_humans=2, rl_episodes=6)
+    source = tmp_path / "run" / "latest.pt"
+    config = TrainConfig(out=str(tmp_path / "tuned"), world="mujoco", init_from=str(source), lr=1e-4,
+                         learning_starts=40, **{**TINY, "n_humans": 2, "rl_episodes": 6, "val_interval": 3})
+    trainer = Trainer(config)
+    trainer.prepare()
+    # It starts from the source's weights, at the new rate, with an empty buffer and no imitation.
+    source_model, _ = load_model(source)
+    for name, tensor in source_model.state_dict().items():
+        torch.testing.assert_close(trainer.agent.model.state_dict()[name], tensor)
+    assert all(g["lr"] == 1e-4 for g in trainer.agent.critic_optim.param_groups)
+    assert trainer.state["stage"] == "rl" and trainer.state["episodes"] == 0
+    assert trainer.env_kwargs["world"] == "mujoco"
+    trainer.reinforcement()
+    validation = list(csv.DictReader(open(tmp_path / "tuned" / "validation.csv")))
+    # Episode 0 is the starting point in the MuJoCo world; best.pt never falls below it.
+    assert [int(r["episodes"]) for r in validation] == [0, 3, 6]
+    assert load_model(tmp_path / "tuned" / "best.pt")[1]["validation"] == max(float(r["success"]) for r in validation)
+    assert trainer.state["updates"] > 0 and trainer.replay.size >= 40
+
+
+def test_fine_tuning_needs_a_training_checkpoint(tmp_path):
+    _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
+    small = tmp_path / "run" / "best.pt"  # no critics: cannot continue SAC
+    with pytest.raises(CheckpointError, match="latest.pt"):
+        Trainer(TrainConfig(out=str(tmp_path / "tuned"), init_from=str(small), **{**TINY, "n_humans": 2})).prepare()
+    with pytest.raises(ValueError, match="world"):
+        TrainConfig(world="gazebo")
+    with pytest.raises(ValueError, match="resume"):
+        TrainConfig(resume=True, init_from=str(small))
+    assert parse_args(["--world", "mujoco"]).out == "runs/sh-sacgnn_h5_mujoco_seed0"

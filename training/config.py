@@ -22,6 +22,12 @@ class TrainConfig:
     """Run directory: config, logs, checkpoints."""
     resume: bool = False
     """Continue the run in ``out`` from its latest checkpoint."""
+    world: str = "holonomic"
+    """World to train and validate in: holonomic (the paper's) or mujoco (physics-aware fine-tuning)."""
+    init_from: str = ""
+    """A training checkpoint (a run's latest.pt) to start SAC from; skips imitation. Used to fine-tune."""
+    learning_starts: int = 0
+    """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
     il_episodes: int = 2000
     """ORCA demonstration episodes (safety space below, robot invisible)."""
@@ -66,7 +72,13 @@ class TrainConfig:
         for name in positive:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed"):
+        from mjcrowd.config import WORLDS
+
+        if self.world not in WORLDS:
+            raise ValueError(f"unknown world {self.world!r}; choose one of {', '.join(WORLDS)}")
+        if self.resume and self.init_from:
+            raise ValueError("pass either --resume (continue this run) or --init-from (start a new run from another)")
+        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not 0 < self.gamma <= 1:
@@ -111,5 +123,6 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
             parser.add_argument(flag, type=kind, default=default, help=help_text)
     values = vars(parser.parse_args(argv))
     if values["out"] is None:
-        values["out"] = f"runs/{values['variant']}_h{values['n_humans']}_seed{values['seed']}"
+        world = "" if values["world"] == "holonomic" else f"_{values['world']}"
+        values["out"] = f"runs/{values['variant']}_h{values['n_humans']}{world}_seed{values['seed']}"
     return TrainConfig(**values)

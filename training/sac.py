@@ -120,6 +120,11 @@ class SacAgent:
         optimizer.step()
         return losses
 
+    def set_lr(self, lr: float) -> None:
+        for optim in (self.critic_optim, self.actor_optim, self.selection_optim):
+            for group in (optim.param_groups if optim is not None else []):
+                group["lr"] = lr
+
     def sync_target(self) -> None:
         self.target.load_state_dict(self.model.state_dict())
 

@@ -20,7 +20,7 @@ from mjcrowd.policies.checkpoint import load_checkpoint, load_model
 from mjcrowd.policies.shipped import CHECKPOINT_DIR, MANIFEST
 
 
-def ship(run_dir: str | Path, world: str = "holonomic") -> dict:
+def ship(run_dir: str | Path) -> dict:
     run_dir = Path(run_dir)
     best = run_dir / "best.pt"
     model, payload = load_model(best)  # refuses a corrupt or mismatched file
@@ -28,7 +28,9 @@ def ship(run_dir: str | Path, world: str = "holonomic") -> dict:
     latest = load_checkpoint(run_dir / "latest.pt")["training"]["state"]
     validation = list(csv.DictReader(open(run_dir / "validation.csv")))
     best_row = max(validation, key=lambda r: float(r["success"]))
-    name = f"{model.config.variant}_h{model.config.n_humans}.pt"
+    world = config.get("world", "holonomic")  # runs from before the field existed trained holonomic
+    suffix = "" if world == "holonomic" else f"_{world}"
+    name = f"{model.config.variant}_h{model.config.n_humans}{suffix}.pt"
     CHECKPOINT_DIR.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(best, CHECKPOINT_DIR / name)
     entry = {
@@ -37,7 +39,9 @@ def ship(run_dir: str | Path, world: str = "holonomic") -> dict:
         "humans": model.config.n_humans,
         "world": world,
         "seed": config["seed"],
-        "il_episodes": config["il_episodes"],
+        "init_from": config.get("init_from") or None,
+        # A fine-tuning run skips imitation; its RL episodes are the fine-tuning ones.
+        "il_episodes": 0 if config.get("init_from") else config["il_episodes"],
         "rl_episodes_planned": config["rl_episodes"],
         "rl_episodes_at_checkpoint": int(payload.get("episodes", best_row["episodes"])),
         "rl_episodes_trained": latest["episodes"],
@@ -57,9 +61,8 @@ def ship(run_dir: str | Path, world: str = "holonomic") -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir")
-    parser.add_argument("--world", default="holonomic", help="the world the run trained in")
     args = parser.parse_args(argv)
-    print(json.dumps(ship(args.run_dir, args.world), indent=2))
+    print(json.dumps(ship(args.run_dir), indent=2))
     return 0
 
 

@@ -2,6 +2,8 @@
 
     python -m training.train                      # SH-SACGNN, 5 humans, paper schedule
     python -m training.train --resume --out runs/sh-sacgnn_h5_seed0
+    python -m training.train --world mujoco --init-from runs/sh-sacgnn_h5_seed0/latest.pt \
+        --rl-episodes 1000 --learning-starts 4000    # physics-aware fine-tuning
 
 A run directory holds ``config.json``, ``train.csv`` and ``validation.csv``,
 TensorBoard events under ``tb/``, ``latest.pt`` (+ ``replay.npz``) for
@@ -42,7 +44,7 @@ class Trainer:
         torch.set_num_threads(config.threads)
         device = "cuda" if config.device == "auto" and torch.cuda.is_available() else config.device
         self.device = "cpu" if device == "auto" else device
-        self.env_kwargs = {"n_humans": config.n_humans, "history_len": ENV_HISTORY_LEN}
+        self.env_kwargs = {"n_humans": config.n_humans, "history_len": ENV_HISTORY_LEN, "world": config.world}
         self.network_config = NetworkConfig(variant=config.variant, n_humans=config.n_humans)
         self.agent = SacAgent(self.network_config, config.lr, config.alpha, config.gamma, config.tau, self.device)
         self.rng = np.random.default_rng(config.seed)
@@ -69,14 +71,33 @@ class Trainer:
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / "config.json").write_text(json.dumps(dataclasses.asdict(self.config), indent=2))
         self.tb = TensorBoardWriter(self.out / "tb")
+        if self.config.init_from and not self.config.resume:
+            self._start_from(Path(self.config.init_from))
 
-    def _resume(self, latest: Path) -> None:
-        payload = load_checkpoint(latest, map_location=self.device)
+    def _training_payload(self, path: Path) -> dict:
+        payload = load_checkpoint(path, map_location=self.device)
         saved = payload.get("training")
         if saved is None:
-            raise CheckpointError(f"{latest} is not a training checkpoint")
+            raise CheckpointError(f"{path} is not a training checkpoint (it has no critics); pass a run's latest.pt")
         if payload["network"] != network_config_to_dict(self.network_config):
-            raise CheckpointError(f"{latest} was trained with another network config: {payload['network']}")
+            raise CheckpointError(f"{path} was trained with another network config: {payload['network']}")
+        return saved
+
+    def _start_from(self, path: Path) -> None:
+        """Fine-tuning: the networks, targets and optimisers of another run;
+        fresh counters and an empty replay buffer (its data came from another
+        world). Validating first makes episode 0 the starting point, so
+        ``best.pt`` is only replaced by a policy that does better here."""
+        self.agent.load_state_dict(self._training_payload(path)["agent"])
+        self.agent.set_lr(self.config.lr)  # the loaded optimiser state carries the old run's rate
+        self.state["stage"] = "rl"
+        val = self.validate()
+        self.state["best_success"] = val["success"]
+        print(f"starting from {path}: validation in the {self.config.world} world {val}", file=sys.stderr)
+        self.checkpoint(best=True)
+
+    def _resume(self, latest: Path) -> None:
+        saved = self._training_payload(latest)
         self.agent.load_state_dict(saved["agent"])
         self.state = dict(saved["state"])
         self.rng.bit_generator.state = saved["numpy_rng"]
@@ -181,7 +202,8 @@ class Trainer:
             steps = len(transitions["reward"])
             self.state["env_steps"] += steps
             t1 = time.time()
-            owed += steps * c.updates_per_step
+            if self.replay.size >= max(c.batch_size, c.learning_starts):
+                owed += steps * c.updates_per_step
             while owed >= 1.0:
                 batch = self.replay.sample(c.batch_size, self.rng)
                 for k, v in self.agent.update(batch).items():

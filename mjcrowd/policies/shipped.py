@@ -30,3 +30,15 @@ def shipped_checkpoint(variant: str, n_humans: int, world: str = "holonomic") ->
         f"no shipped {variant} checkpoint for {n_humans} humans trained in the {world} world "
         f"(shipped: {available}); pass --checkpoint PATH"
     )
+
+
+def main() -> int:
+    """``python -m mjcrowd.policies.shipped``: one "variant humans world" line per
+    shipped checkpoint, for ``make eval`` to loop over."""
+    for entry in manifest():
+        print(entry["variant"], entry["humans"], entry["world"])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,124 @@
+"""Tables I and II and the gap table, gathered from ``mjcrowd gap`` outputs.
+
+``make eval`` runs one ``mjcrowd gap`` per policy and crowd size into
+``outputs/eval/<name>/``; ``mjcrowd report --dir outputs/eval`` reads every
+``gap.json`` below it and writes ``report.md`` (the paper-format tables next
+to the paper's figures, and the gap table) and ``gap.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from mjcrowd.paper_results import DISPLAY_NAMES, PAPER_TABLES
+
+# Rows in the order the paper lists its methods.
+_ORDER = ("orca", "straight", "sacgnn", "h-sacgnn", "sh-sacgnn")
+
+
+def policy_label(policy: str, policy_kwargs: dict) -> str:
+    label = DISPLAY_NAMES.get(policy, policy)
+    if policy_kwargs.get("trained_world", "holonomic") != "holonomic":
+        label += f" (fine-tuned in {policy_kwargs['trained_world']})"
+    if policy_kwargs.get("checkpoint"):
+        label += f" ({Path(policy_kwargs['checkpoint']).name})"
+    return label
+
+
+def load_gap_runs(directory: str | Path) -> list[dict]:
+    """Every gap.json below ``directory``, each with its row label."""
+    runs = []
+    for path in sorted(Path(directory).glob("*/gap.json")):
+        run = json.loads(path.read_text())
+        run["label"] = policy_label(run["policy"], run["policy_kwargs"])
+        run["humans"] = run["env_kwargs"].get("n_humans", 5)
+        run["dir"] = path.parent.name
+        runs.append(run)
+    if not runs:
+        raise ValueError(f"no gap.json under {directory}; run `mjcrowd gap --out {directory}/NAME ...` first")
+
+    def key(run):
+        rank = _ORDER.index(run["policy"]) if run["policy"] in _ORDER else len(_ORDER)
+        return run["humans"], rank, run["label"]
+    return sorted(runs, key=key)
+
+
+def _cells(s: dict) -> list[str]:
+    return [f"{s['success_rate']:.3f}", f"{s['collision_rate']:.3f}", f"{s['timeout_rate']:.3f}",
+            f"{s['nav_time']:.2f}"]
+
+
+def _paper_cells(values) -> list[str]:
+    return [f"{v:.3f}" for v in values[:3]] + [f"{values[3]:.2f}"]
+
+
+def paper_tables(runs: list[dict]) -> str:
+    """Table I (5 humans) and Table II (10 humans): mjcrowd in both worlds, then the paper."""
+    out = []
+    for humans in sorted({r["humans"] for r in runs}):
+        number = {5: "Table I: ", 10: "Table II: "}.get(humans, "")
+        out.append(f"### {number}{humans} humans")
+        out.append("")
+        out.append("| method | world | success | collision | timeout | time (s) |")
+        out.append("|---|---|---|---|---|---|")
+        for run in (r for r in runs if r["humans"] == humans):
+            for world, name in (("holonomic", "holonomic"), ("mujoco", "MuJoCo")):
+                out.append("| " + " | ".join([run["label"], name, *_cells(run["summaries"][world])]) + " |")
+        for method, values in PAPER_TABLES.get(humans, {}).items():
+            out.append("| " + " | ".join([f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic",
+                                          *_paper_cells(values)]) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
+def gap_table(runs: list[dict]) -> str:
+    """One row per policy and crowd size: the success it loses and what the loss is made of."""
+    out = ["| policy | humans | success holonomic | success MuJoCo | change | outcome agreement "
+           "| tracking error mean (m) | turn rate mean (rad/s) | episodes with contact "
+           "| MuJoCo collisions: with contact / disc only |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for run in runs:
+        h, m, p = run["summaries"]["holonomic"], run["summaries"]["mujoco"], run["pairs"]
+        out.append("| " + " | ".join([
+            run["label"], str(run["humans"]), f"{h['success_rate']:.3f}", f"{m['success_rate']:.3f}",
+            f"{m['success_rate'] - h['success_rate']:+.3f}", f"{p['outcome_agreement']:.3f}",
+            f"{p['tracking_error_mean']:.3f}", f"{p['omega_mean']:.2f}", f"{p['episodes_with_contact']:.3f}",
+            f"{p['collisions_with_contact']} / {p['collisions_disc_only']}"]) + " |")
+    return "\n".join(out)
+
+
+def plot_gap(runs: list[dict], path: str | Path) -> Path:
+    """Success in each world, one pair of bars per policy and crowd size."""
+    from matplotlib.figure import Figure
+
+    labels = [f"{r['label']}\n{r['humans']} humans" for r in runs]
+    holonomic = [r["summaries"]["holonomic"]["success_rate"] for r in runs]
+    mujoco = [r["summaries"]["mujoco"]["success_rate"] for r in runs]
+    x = np.arange(len(runs))
+    fig = Figure(figsize=(max(6.0, 1.5 * len(runs)), 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    ax.bar(x - 0.2, holonomic, 0.4, label="holonomic (kinematic)", color="#4c72b0")
+    ax.bar(x + 0.2, mujoco, 0.4, label="MuJoCo (skid-steer + PID)", color="#dd8452")
+    for xi, (a, b) in enumerate(zip(holonomic, mujoco)):
+        ax.text(xi - 0.2, a + 0.01, f"{a:.2f}", ha="center", va="bottom", fontsize=8)
+        ax.text(xi + 0.2, b + 0.01, f"{b:.2f}", ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(x, labels, fontsize=8)
+    ax.set_ylim(0, 1.12)
+    ax.set_ylabel("success rate, 500 test cases")
+    ax.set_title("The sim-to-real gap: same policy, same cases")
+    ax.legend(loc="upper left", fontsize=8, ncols=2)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    return path
+
+
+def write_report(directory: str | Path) -> tuple[str, Path]:
+    runs = load_gap_runs(directory)
+    text = "\n".join(["## Tables I and II", "", paper_tables(runs), "## The sim-to-real gap", "", gap_table(runs), ""])
+    directory = Path(directory)
+    (directory / "report.md").write_text(text)
+    return text, plot_gap(runs, directory / "gap.png")
