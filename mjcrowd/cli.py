@@ -116,8 +116,11 @@ def _cmd_plot(args) -> int:
 
     policies = {}
     for name in args.policies:
-        args.policy = name
-        policies[name] = make_policy(name, **_policy_kwargs(args))
+        # "sh-sacgnn@mujoco": the shipped checkpoint fine-tuned in that world.
+        args.policy, _, trained_world = name.partition("@")
+        args.trained_world = trained_world or "holonomic"
+        label = f"{args.policy} (tuned in {trained_world})" if trained_world else args.policy
+        policies[label] = make_policy(args.policy, **_policy_kwargs(args))
     env = CrowdNavEnv(**_env_kwargs(args))
     paths = make_figures(env, policies, _case_seed(args), args.out, case=args.case, step=args.step)
     env.close()
@@ -177,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     plot = sub.add_parser("plot", help="paper-style figures (trajectories, attention, sampled points) for one case")
     _add_case_arguments(plot, policy_required=False)
-    plot.add_argument("--policies", nargs="+", default=None, help="policies to compare (default: --policy)")
+    plot.add_argument("--policies", nargs="+", default=None,
+                      help="policies to compare (default: --policy); NAME@mujoco: the MuJoCo-fine-tuned checkpoint")
     plot.add_argument("--case", type=int, default=0)
     plot.add_argument("--step", type=int, default=None, help="step for the attention and sample figures")
     plot.add_argument("--out", required=True, help="output directory")

@@ -3,7 +3,8 @@
     python -m training.ship runs/sh-sacgnn_h5_seed0
 
 The shipped file is the inference checkpoint (encoder, actor, selection
-network; no critics or optimiser state), so it stays small.
+network; no critics or optimiser state), so it stays small. The run's record
+(config, logs, learning curve) is copied to ``docs/runs/<name>/``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from pathlib import Path
 
 from mjcrowd.policies.checkpoint import load_checkpoint, load_model
 from mjcrowd.policies.shipped import CHECKPOINT_DIR, MANIFEST
+
+RUN_RECORDS = CHECKPOINT_DIR.parents[1] / "docs" / "runs"
+RECORD_FILES = ("config.json", "train.csv", "validation.csv", "learning_curve.png")
 
 
 def ship(run_dir: str | Path) -> dict:
@@ -52,6 +56,12 @@ def ship(run_dir: str | Path) -> dict:
         "wall_time_h": round(latest["wall_time"] / 3600, 2),
         "sha256": hashlib.sha256((CHECKPOINT_DIR / name).read_bytes()).hexdigest(),
     }
+    record = RUN_RECORDS / Path(name).stem
+    record.mkdir(parents=True, exist_ok=True)
+    for file in RECORD_FILES:
+        if (run_dir / file).exists():
+            shutil.copyfile(run_dir / file, record / file)
+    entry["record"] = str(record.relative_to(CHECKPOINT_DIR.parents[1]))
     entries = json.loads(MANIFEST.read_text())["checkpoints"] if MANIFEST.exists() else []
     entries = [e for e in entries if e["file"] != name] + [entry]
     MANIFEST.write_text(json.dumps({"checkpoints": sorted(entries, key=lambda e: e["file"])}, indent=2) + "\n")
