@@ -6,7 +6,7 @@ PY := $(BIN)/python
 OUT ?= outputs
 WORKERS ?= 2
 
-.PHONY: help install test eval bench train video clean
+.PHONY: help install test eval bench train finetune video clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
@@ -15,6 +15,7 @@ help:
 	@echo "make bench     throughput benchmarks (prints steps/s)"
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
+	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -68,6 +69,13 @@ video: install
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 $(ARGS)
+
+# Physics-aware fine-tuning: SAC continues in the MuJoCo world from a holonomic
+# run's latest.pt (the run's critics are needed; best.pt has none).
+FROM ?= runs/sh-sacgnn_h5_seed0/latest.pt
+finetune: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --world mujoco --init-from $(FROM) \
+		--rl-episodes 1500 --learning-starts 4000 --lr 1e-4 --val-interval 250 --log-interval 50 $(ARGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache
