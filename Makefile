@@ -58,13 +58,20 @@ bench: install
 	$(PY) benchmarks/mujoco_throughput.py
 	$(PY) benchmarks/render_fps.py
 
+# Videos of test case 3 in the MuJoCo world, and the paper's figures
+# (Figs. 4-6) for every shipped 5-human policy, one set per world.
+FIGURE_POLICIES := orca sacgnn h-sacgnn sh-sacgnn sh-sacgnn@mujoco
 video: install
 	$(BIN)/mjcrowd video --policy sh-sacgnn --case 3 --humans 5 --world mujoco --camera top_down \
 		--out $(OUT)/video/sh-sacgnn_mujoco_h5_case3_top_down.mp4
+	$(BIN)/mjcrowd video --policy sh-sacgnn --trained-world mujoco --case 3 --humans 5 --world mujoco \
+		--camera top_down --out $(OUT)/video/sh-sacgnn-tuned_mujoco_h5_case3_top_down.mp4
 	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera chase \
 		--out $(OUT)/video/orca_mujoco_h5_case3_chase.mp4
-	$(BIN)/mjcrowd plot --policies orca sh-sacgnn --case 3 --humans 5 --world holonomic --out $(OUT)/figures/holonomic_case3
-	$(BIN)/mjcrowd plot --policies orca sh-sacgnn --case 3 --humans 5 --world mujoco --out $(OUT)/figures/mujoco_case3
+	$(BIN)/mjcrowd plot --policies $(FIGURE_POLICIES) --case 3 --humans 5 --world holonomic \
+		--out $(OUT)/figures/holonomic_case3
+	$(BIN)/mjcrowd plot --policies $(FIGURE_POLICIES) --case 3 --humans 5 --world mujoco \
+		--out $(OUT)/figures/mujoco_case3
 
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install

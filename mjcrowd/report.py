@@ -15,6 +15,7 @@ import numpy as np
 
 from mjcrowd.paper_results import DISPLAY_NAMES, PAPER_TABLES
 
+WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
 # Rows in the order the paper lists its methods.
 _ORDER = ("orca", "straight", "sacgnn", "h-sacgnn", "sh-sacgnn")
 
@@ -22,7 +23,8 @@ _ORDER = ("orca", "straight", "sacgnn", "h-sacgnn", "sh-sacgnn")
 def policy_label(policy: str, policy_kwargs: dict) -> str:
     label = DISPLAY_NAMES.get(policy, policy)
     if policy_kwargs.get("trained_world", "holonomic") != "holonomic":
-        label += f" (fine-tuned in {policy_kwargs['trained_world']})"
+        world = policy_kwargs["trained_world"]
+        label += f" (fine-tuned in {WORLD_NAMES.get(world, world)})"
     if policy_kwargs.get("checkpoint"):
         label += f" ({Path(policy_kwargs['checkpoint']).name})"
     return label
@@ -65,7 +67,7 @@ def paper_tables(runs: list[dict]) -> str:
         out.append("| method | world | success | collision | timeout | time (s) |")
         out.append("|---|---|---|---|---|---|")
         for run in (r for r in runs if r["humans"] == humans):
-            for world, name in (("holonomic", "holonomic"), ("mujoco", "MuJoCo")):
+            for world, name in WORLD_NAMES.items():
                 out.append("| " + " | ".join([run["label"], name, *_cells(run["summaries"][world])]) + " |")
         for method, values in PAPER_TABLES.get(humans, {}).items():
             out.append("| " + " | ".join([f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic",
@@ -106,7 +108,7 @@ def plot_gap(runs: list[dict], path: str | Path) -> Path:
         ax.text(xi - 0.2, a + 0.01, f"{a:.2f}", ha="center", va="bottom", fontsize=8)
         ax.text(xi + 0.2, b + 0.01, f"{b:.2f}", ha="center", va="bottom", fontsize=8)
     ax.set_xticks(x, labels, fontsize=8)
-    ax.set_ylim(0, 1.12)
+    ax.set_ylim(0, 1.25)
     ax.set_ylabel("success rate, 500 test cases")
     ax.set_title("The sim-to-real gap: same policy, same cases")
     ax.legend(loc="upper left", fontsize=8, ncols=2)
