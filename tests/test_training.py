@@ -168,3 +168,16 @@ def test_fine_tuning_needs_a_training_checkpoint(tmp_path):
     with pytest.raises(ValueError, match="resume"):
         TrainConfig(resume=True, init_from=str(small))
     assert parse_args(["--world", "mujoco"]).out == "runs/sh-sacgnn_h5_mujoco_seed0"
+
+
+def test_validation_curves_of_several_runs(tmp_path):
+    from training.plots import main as plots_main
+
+    for name, rates in (("a", (0.2, 0.9)), ("b", (0.4, 1.0))):
+        (tmp_path / name).mkdir()
+        rows = "".join(f"{500 * i},{rate}\n" for i, rate in enumerate(rates))
+        (tmp_path / name / "validation.csv").write_text("episodes,success\n" + rows)
+    out = tmp_path / "curves.png"
+    assert plots_main([str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(out)]) == 0
+    assert out.stat().st_size > 0
+    assert plots_main([str(tmp_path / "missing"), "--out", str(out)]) == 2

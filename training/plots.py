@@ -1,8 +1,14 @@
-"""The learning curve of a run: training outcome rates and validation success."""
+"""Learning curves: one run's outcome rates, or several runs' validation success.
+
+    python -m training.plots docs/runs/sacgnn_h5 docs/runs/h-sacgnn_h5 docs/runs/sh-sacgnn_h5 \
+        --out docs/figures/validation_h5.png
+"""
 
 from __future__ import annotations
 
+import argparse
 import csv
+import sys
 from pathlib import Path
 
 
@@ -41,3 +47,42 @@ def plot_learning_curve(run_dir: str | Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_validation_curves(run_dirs: list[str | Path], path: str | Path) -> Path:
+    """Validation success against RL episodes, one line per run (ablations side by side)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.add_subplot()
+    for run_dir in map(Path, run_dirs):
+        val = _read(run_dir / "validation.csv")
+        if not val:
+            raise ValueError(f"{run_dir} has no validation.csv")
+        ax.plot([int(r["episodes"]) for r in val], [float(r["success"]) for r in val], "o-", label=run_dir.name)
+    ax.set_xlabel("RL episodes (after imitation)")
+    ax.set_ylabel("validation success (100 cases)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m training.plots", description=plot_validation_curves.__doc__)
+    parser.add_argument("runs", nargs="+", help="run directories (or docs/runs/<name> records)")
+    parser.add_argument("--out", required=True, help="output .png")
+    args = parser.parse_args(argv)
+    try:
+        print(plot_validation_curves(args.runs, args.out))
+    except ValueError as error:
+        print(f"training.plots: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
