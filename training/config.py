@@ -33,7 +33,7 @@ class TrainConfig:
     """ORCA demonstration episodes (safety space below, robot invisible)."""
     il_safety_space: float = 0.15
     """ORCA safety space of the demonstrator, as CrowdNav's imitation learning."""
-    il_epochs: int = 10
+    il_epochs: int = 20
     """Passes of supervised learning over the demonstrations."""
     il_lr: float = 1e-3
     # SAC stage (paper: 15k episodes, lr 3e-4, alpha 0.05, gamma 0.99, batch 256, replay 400k).
