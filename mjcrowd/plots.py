@@ -202,7 +202,7 @@ def plot_trajectory_panels(
     if not items:
         raise ValueError("no trajectories to plot")
     n = len(items)
-    ncols = ncols or min(n, 4)
+    ncols = ncols or math.ceil(n / math.ceil(n / 4))  # at most 4 a row, rows as even as possible
     nrows = math.ceil(n / ncols)
     fig = Figure(figsize=(3.6 * ncols, 3.7 * nrows))
     axes = fig.subplots(nrows, ncols, squeeze=False)
