@@ -96,7 +96,7 @@ def plot_gap(runs: list[dict], path: str | Path) -> Path:
     """Success in each world, one pair of bars per policy and crowd size."""
     from matplotlib.figure import Figure
 
-    labels = [f"{r['label']}\n{r['humans']} humans" for r in runs]
+    labels = [f"{r['label']}\n{r['humans']} humans".replace(" (", "\n(") for r in runs]
     holonomic = [r["summaries"]["holonomic"]["success_rate"] for r in runs]
     mujoco = [r["summaries"]["mujoco"]["success_rate"] for r in runs]
     x = np.arange(len(runs))
