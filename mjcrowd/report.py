@@ -37,7 +37,6 @@ def load_gap_runs(directory: str | Path) -> list[dict]:
         run = json.loads(path.read_text())
         run["label"] = policy_label(run["policy"], run["policy_kwargs"])
         run["humans"] = run["env_kwargs"].get("n_humans", 5)
-        run["dir"] = path.parent.name
         runs.append(run)
     if not runs:
         raise ValueError(f"no gap.json under {directory}; run `mjcrowd gap --out {directory}/NAME ...` first")

@@ -1,4 +1,5 @@
 import csv
+import dataclasses
 import json
 
 import numpy as np
@@ -157,6 +158,17 @@ def test_fine_tuning_in_mujoco_starts_from_another_run(tmp_path):
     assert load_model(tmp_path / "tuned" / "best.pt")[1]["validation"] == max(float(r["success"]) for r in validation)
     assert trainer.state["updates"] > 0 and trainer.replay.size >= 40
 
+    # `make finetune ARGS=--resume` keeps --init-from: the run continues, it does not restart.
+    resumed = Trainer(dataclasses.replace(config, resume=True, rl_episodes=9))
+    resumed.prepare()
+    assert resumed.state["episodes"] == 6 and resumed.state["updates"] == trainer.state["updates"]
+    weights = resumed.agent.model.state_dict()
+    tuned_model, _ = load_model(tmp_path / "tuned" / "latest.pt")
+    for name, tensor in tuned_model.state_dict().items():
+        torch.testing.assert_close(weights[name], tensor)
+    assert any(not torch.equal(weights[k], v) for k, v in source_model.state_dict().items())
+    assert json.loads((tmp_path / "tuned" / "config.json").read_text())["init_from"] == str(source)
+
 
 def test_fine_tuning_needs_a_training_checkpoint(tmp_path):
     _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
@@ -165,8 +177,6 @@ def test_fine_tuning_needs_a_training_checkpoint(tmp_path):
         Trainer(TrainConfig(out=str(tmp_path / "tuned"), init_from=str(small), **{**TINY, "n_humans": 2})).prepare()
     with pytest.raises(ValueError, match="world"):
         TrainConfig(world="gazebo")
-    with pytest.raises(ValueError, match="resume"):
-        TrainConfig(resume=True, init_from=str(small))
     assert parse_args(["--world", "mujoco"]).out == "runs/sh-sacgnn_h5_mujoco_seed0"
 
 

@@ -25,7 +25,8 @@ class TrainConfig:
     world: str = "holonomic"
     """World to train and validate in: holonomic (the paper's) or mujoco (physics-aware fine-tuning)."""
     init_from: str = ""
-    """A training checkpoint (a run's latest.pt) to start SAC from; skips imitation. Used to fine-tune."""
+    """A training checkpoint (a run's latest.pt) to start SAC from; skips imitation. Used to fine-tune.
+    With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
@@ -76,8 +77,6 @@ class TrainConfig:
 
         if self.world not in WORLDS:
             raise ValueError(f"unknown world {self.world!r}; choose one of {', '.join(WORLDS)}")
-        if self.resume and self.init_from:
-            raise ValueError("pass either --resume (continue this run) or --init-from (start a new run from another)")
         for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")

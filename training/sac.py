@@ -121,8 +121,8 @@ class SacAgent:
         return losses
 
     def set_lr(self, lr: float) -> None:
-        for optim in (self.critic_optim, self.actor_optim, self.selection_optim):
-            for group in (optim.param_groups if optim is not None else []):
+        for optim in filter(None, (self.critic_optim, self.actor_optim, self.selection_optim)):
+            for group in optim.param_groups:
                 group["lr"] = lr
 
     def sync_target(self) -> None:

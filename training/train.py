@@ -72,6 +72,7 @@ class Trainer:
         (self.out / "config.json").write_text(json.dumps(dataclasses.asdict(self.config), indent=2))
         self.tb = TensorBoardWriter(self.out / "tb")
         if self.config.init_from and not self.config.resume:
+            # Resuming a fine-tuning run continues it; it does not start it again.
             self._start_from(Path(self.config.init_from))
 
     def _training_payload(self, path: Path) -> dict:
