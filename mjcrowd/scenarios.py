@@ -33,6 +33,17 @@ class Scenario:
     def n_humans(self) -> int:
         return len(self.human_starts)
 
+    @classmethod
+    def from_positions(cls, robot_start, robot_goal, human_starts, human_goals=None,
+                       robot_heading: float = math.pi / 2, seed: int = 0) -> "Scenario":
+        """A hand-made case (``env.reset(options={"scenario": ...})``). Without
+        ``human_goals`` every human's goal is its start: it stands still."""
+        starts = np.asarray(human_starts, dtype=float).reshape(-1, 2)
+        goals = starts.copy() if human_goals is None else np.asarray(human_goals, dtype=float).reshape(-1, 2)
+        return cls(seed=seed, robot_start=np.asarray(robot_start, dtype=float),
+                   robot_goal=np.asarray(robot_goal, dtype=float), robot_heading=robot_heading,
+                   human_starts=starts, human_goals=goals)
+
 
 class _Placed:
     """Starts and goals of the agents placed so far (robot first)."""

@@ -22,18 +22,6 @@ def _rollout(env, seed, steps=40, policy="orca"):
     return trace
 
 
-def _far_scenario(robot_start, robot_goal, human_starts, human_goals=None):
-    human_starts = np.asarray(human_starts, dtype=float)
-    return Scenario(
-        seed=0,
-        robot_start=np.asarray(robot_start, dtype=float),
-        robot_goal=np.asarray(robot_goal, dtype=float),
-        robot_heading=np.pi / 2,
-        human_starts=human_starts,
-        human_goals=human_starts.copy() if human_goals is None else np.asarray(human_goals, dtype=float),
-    )
-
-
 @pytest.mark.parametrize("kwargs", [{}, {"n_humans": 10, "reward": "crowdnav", "robot_visible": True}, {"history_len": 1}])
 def test_check_env(kwargs):
     check_env(CrowdNavEnv(**kwargs), skip_render_check=True)
@@ -84,7 +72,7 @@ def test_reward_equals_sum_of_terms(reward):
 
 def test_robot_on_goal_is_success():
     env = CrowdNavEnv(n_humans=2)
-    env.reset(options={"scenario": _far_scenario([0, 3.8], [0, 4], [[-3, -3], [3, -3]])})
+    env.reset(options={"scenario": Scenario.from_positions([0, 3.8], [0, 4], [[-3, -3], [3, -3]])})
     _, reward, terminated, truncated, info = env.step([0.0, 0.2])
     assert info["event"] == "success" and terminated and not truncated
     assert reward == pytest.approx(2.0)
@@ -92,7 +80,7 @@ def test_robot_on_goal_is_success():
 
 def test_robot_overlapping_human_is_collision():
     env = CrowdNavEnv(n_humans=2, reward="crowdnav")
-    env.reset(options={"scenario": _far_scenario([0, -4], [0, 4], [[0.0, -3.55], [3, 3]])})
+    env.reset(options={"scenario": Scenario.from_positions([0, -4], [0, 4], [[0.0, -3.55], [3, 3]])})
     _, reward, terminated, _, info = env.step([0.0, 0.0])
     assert info["event"] == "collision" and terminated
     assert info["d_min"] < 0
@@ -103,14 +91,14 @@ def test_collision_during_the_step_is_caught():
     # The robot passes straight through a human within one step: both ends of
     # the step are clear, the middle is not.
     env = CrowdNavEnv(n_humans=1)
-    env.reset(options={"scenario": _far_scenario([0, -4], [0, 4], [[0.55, -3.875]])})
+    env.reset(options={"scenario": Scenario.from_positions([0, -4], [0, 4], [[0.55, -3.875]])})
     _, _, terminated, _, info = env.step([0.25, 0.0])
     assert terminated and info["event"] == "collision"
 
 
 def test_standing_still_until_time_limit_truncates():
     env = CrowdNavEnv(n_humans=2, time_limit=5.0)
-    env.reset(options={"scenario": _far_scenario([0, -4], [0, 4], [[-3, 3], [3, 3]])})
+    env.reset(options={"scenario": Scenario.from_positions([0, -4], [0, 4], [[-3, 3], [3, 3]])})
     for step in range(1, 100):
         _, _, terminated, truncated, info = env.step([0.0, 0.0])
         if terminated or truncated:
@@ -142,7 +130,7 @@ def test_history_vectors_and_holonomic_motion():
 
 def test_long_actions_are_scaled_to_the_bound():
     env = CrowdNavEnv(n_humans=1)
-    env.reset(options={"scenario": _far_scenario([0, -4], [0, 4], [[3, 3]])})
+    env.reset(options={"scenario": Scenario.from_positions([0, -4], [0, 4], [[3, 3]])})
     obs, *_ = env.step([1.0, 1.0])
     moved = obs["robot"][-1, POS_X:POS_Y + 1] - obs["robot"][-1, PREV_X:PREV_Y + 1]
     assert np.linalg.norm(moved) == pytest.approx(0.25)

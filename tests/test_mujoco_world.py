@@ -33,15 +33,7 @@ CHASSIS_HALF_LENGTH = 0.29
 
 
 def scenario(human_starts, human_goals=None, robot_start=ROBOT_START, robot_goal=(0.0, 4.0)) -> Scenario:
-    starts = np.asarray(human_starts, dtype=float).reshape(-1, 2)
-    return Scenario(
-        seed=0,
-        robot_start=np.asarray(robot_start, dtype=float),
-        robot_goal=np.asarray(robot_goal, dtype=float),
-        robot_heading=math.pi / 2,
-        human_starts=starts,
-        human_goals=starts.copy() if human_goals is None else np.asarray(human_goals, dtype=float).reshape(-1, 2),
-    )
+    return Scenario.from_positions(robot_start, robot_goal, human_starts, human_goals)
 
 
 
