@@ -418,3 +418,25 @@ def test_ship_command_line(tmp_path, capsys):
     assert exit_.value.code == 0 and "--records" in capsys.readouterr().out
     assert ship_main([str(tmp_path / "no-run"), "--records", str(tmp_path / "records")]) == 2
     assert "training.ship: error:" in capsys.readouterr().err and not (tmp_path / "records").exists()
+
+
+def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path):
+    """--rung trains in the rung's world with its factors; the checkpoint
+    records the footprint, so the policy knows its trained radius."""
+    from mjcrowd.robots.scout_mini.constants import CIRCUMSCRIBED_RADIUS
+
+    config = TrainConfig(out=str(tmp_path / "run"), rung="holonomic+footprint",
+                         **{**TINY, "n_humans": 2, "rl_episodes": 6, "val_interval": 3})
+    trainer = Trainer(config)
+    assert trainer.env_kwargs["footprint"] is True and trainer.env_kwargs["world"] == "holonomic"
+    trainer.run()
+    payload = load_checkpoint(tmp_path / "run" / "best.pt")
+    assert payload["env"]["footprint"] is True and payload["env"]["rung"] == "holonomic+footprint"
+    policy = SacgnnPolicy(tmp_path / "run" / "best.pt")
+    assert policy.trained_footprint and policy.trained_radius == pytest.approx(CIRCUMSCRIBED_RADIUS)
+    # A physical rung brings its factors into the training env.
+    real = Trainer(TrainConfig(out=str(tmp_path / "real"), rung="real", **TINY))
+    assert real.env_kwargs["world"] == "mujoco" and real.env_kwargs["perception"] is not None
+    assert real.env_kwargs["randomisation"] is not None and real.env_kwargs["actuation_delay"] > 0
+    with pytest.raises(ValueError, match="contradicts rung"):
+        TrainConfig(out=str(tmp_path / "x"), rung="real", world="unicycle")

@@ -14,6 +14,7 @@ import tyro
 
 from mjcrowd.config import SPLIT_SIZE, WORLDS
 from mjcrowd.policies.networks import VARIANTS
+from mjcrowd.rungs import RUNGS, Rung
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
 
 DEVICES = ("auto", "cpu", "cuda")
@@ -33,6 +34,10 @@ class TrainConfig:
     """Continue the run in ``out`` from its latest checkpoint."""
     world: str = "holonomic"
     """World to train and validate in: holonomic (the paper's) or mujoco (physics-aware fine-tuning)."""
+    rung: str = ""
+    """A ladder rung to train and validate on (``mjcrowd.rungs.RUNGS``: holonomic+footprint, mujoco, +delay,
+    +randomised, real, ...): its world and factors. Empty: ``world`` with every factor off. Randomised physics
+    is drawn from each training case's own seed, so the test cases' draws are never seen."""
     init_from: str = ""
     """A training checkpoint (a run's latest.pt) to start SAC from; skips imitation. Used to fine-tune.
     With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
@@ -80,6 +85,12 @@ class TrainConfig:
     def __post_init__(self) -> None:
         choice("variant", self.variant, VARIANTS)
         choice("world", self.world, WORLDS)
+        if self.rung:
+            choice("rung", self.rung, tuple(RUNGS))
+            rung_world = RUNGS[self.rung].world
+            require(self.world in ("holonomic", rung_world),
+                    f"world {self.world!r} contradicts rung {self.rung!r} (a {rung_world} rung); pass one of them")
+            object.__setattr__(self, "world", rung_world)
         choice("device", self.device, DEVICES)
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):
@@ -97,10 +108,17 @@ class TrainConfig:
                 f"val_cases must be <= {SPLIT_SIZE['val']} (the validation split), got {self.val_cases}")
         if not self.out:
             # Frozen: the derived directory is set once, so config.json records it.
-            object.__setattr__(self, "out", default_run_dir(self.variant, self.n_humans, self.world, self.seed))
+            object.__setattr__(self, "out", default_run_dir(self.variant, self.n_humans, self.rung or self.world,
+                                                            self.seed))
+
+    @property
+    def env_rung(self) -> Rung:
+        """The rung trained on: ``rung``, or ``world`` with every factor off."""
+        return RUNGS[self.rung] if self.rung else Rung(self.world, world=self.world)
 
 
 def default_run_dir(variant: str, n_humans: int, world: str, seed: int) -> str:
+    """``world``: a world or a rung name (the run trains there)."""
     suffix = "" if world == "holonomic" else f"_{world}"
     return f"runs/{variant}_h{n_humans}{suffix}_seed{seed}"
 

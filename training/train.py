@@ -55,7 +55,12 @@ class Trainer:
         torch.set_num_threads(config.threads)
         device = "cuda" if config.device == "auto" and torch.cuda.is_available() else config.device
         self.device = "cpu" if device == "auto" else device
-        self.env_kwargs = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, "world": config.world}
+        rung = config.env_rung
+        self.env_kwargs = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, **rung.env_kwargs()}
+        # What checkpoints record: plain values only (they load with weights_only); the
+        # rung's factor configs are named by the rung. The footprint sets the trained radius.
+        self.env_record = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, "world": rung.world,
+                           "footprint": rung.footprint, "rung": config.rung or rung.world}
         self.network_config = NetworkConfig(variant=config.variant, n_humans=config.n_humans)
         # Seeded before the networks are built: their initial weights come from torch's global stream
         # (which the SAC updates draw from as well).
@@ -112,7 +117,7 @@ class Trainer:
         self.state["stage"] = "rl"
         val = self.validate()
         self.state["best_success"] = val["success"]
-        print(f"starting from {path}: validation in the {self.config.world} world {val}", file=sys.stderr)
+        print(f"starting from {path}: validation in the {self.config.rung or self.config.world} world {val}", file=sys.stderr)
         self.checkpoint(best=True)
 
     def _resume(self, latest: Path) -> None:
@@ -161,7 +166,7 @@ class Trainer:
 
     def checkpoint(self, best: bool = False) -> None:
         self.state["wall_time"] = self._wall()
-        base = {"network": network_config_to_dict(self.network_config), "env": self.env_kwargs}
+        base = {"network": network_config_to_dict(self.network_config), "env": self.env_record}
         self.tb.flush()  # events up to the checkpoint are on disk before it
         self.replay.save(self.out / "replay.npz")
         save_checkpoint(self.out / "latest.pt", {
