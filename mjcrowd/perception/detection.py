@@ -80,21 +80,37 @@ def _compact(labels: np.ndarray, min_points: int) -> np.ndarray:
 def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> np.ndarray:
     """Cluster label per beam, (n_beams,), -1 for misses and small clusters.
 
-    ``points`` (n_beams, 2) in beam order, NaN rows for misses.
+    ``points`` (n_beams, 2) in beam order, NaN rows for misses. Two hits
+    link when their beams are neighbours (the last beam's neighbour is the
+    first) and their points lie within ``jump_distance``. Only the hits are
+    looked at: a few dozen to a few hundred of the 900 beams.
     """
-    valid = ~np.isnan(points[:, 0])
-    gap = np.hypot(*(np.roll(points, -1, axis=0) - points).T)  # beam i to i+1 (last to first)
-    with np.errstate(invalid="ignore"):
-        link = gap <= jump_distance  # False when either end missed (NaN)
-    starts = valid & ~np.roll(link, 1)
-    if not starts.any():  # no break anywhere: nothing, or one closed ring
-        return _compact(np.where(valid, 0, -1), min_points)
+    n = len(points)
+    labels = np.full(n, -1)
+    hits = np.flatnonzero(~np.isnan(points[:, 0]))
+    m = len(hits)
+    if m == 0:
+        return labels
+    p = points[hits]
+    step = np.empty((m, 2))  # hit j to hit j+1, the last to the first
+    step[:-1] = p[1:] - p[:-1]
+    step[-1] = p[0] - p[-1]
+    neighbour = np.empty(m, dtype=bool)
+    neighbour[:-1] = hits[1:] - hits[:-1] == 1
+    neighbour[-1] = hits[0] + n - hits[-1] == 1
+    link = neighbour & (step[:, 0] ** 2 + step[:, 1] ** 2 <= jump_distance**2)
+    starts = np.empty(m, dtype=bool)
+    starts[0] = not link[-1]
+    starts[1:] = ~link[:-1]
+    if not starts.any():  # one closed ring
+        labels[hits] = 0
+        return _compact(labels, min_points)
     # Number the segments from the first start, so one that wraps past the
     # last beam keeps the label it began with.
     first = int(np.argmax(starts))
-    rolled = np.cumsum(np.roll(starts, -first)) - 1
-    labels = np.roll(rolled, first)
-    labels[~valid] = -1
+    numbered = np.cumsum(starts) - 1  # hits before the first start belong to the wrapping last segment
+    numbered = np.where(np.arange(m) < first, numbered[-1], numbered)
+    labels[hits] = numbered
     return _compact(labels, min_points)
 
 

@@ -222,7 +222,6 @@ class MujocoLidar:
         self._radius = model.geom_size[self._candidates, 0] * (1.0 + 1e-9) + 1e-9
         # A zero rbound means unbounded (planes, height fields): no culling then.
         self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
-        self._selected = np.zeros(n, dtype=bool)
 
     def scan(self, rng: np.random.Generator | None = None) -> np.ndarray:
         """Ranges (n_beams,) at the current ``data`` (positions as of the
@@ -284,16 +283,12 @@ class MujocoLidar:
         centre = (np.arctan2(y, x) + math.pi) / step  # beam k points at -π + k·step
         low = np.floor(centre - half / step).astype(int) - 1
         high = np.ceil(centre + half / step).astype(int) + 1
-        selected = self._selected
-        selected[:] = False
-        for lo, hi in zip(low.tolist(), high.tolist()):
-            if hi - lo + 1 >= n:
-                return None
-            lo %= n
-            hi %= n
-            if lo <= hi:
-                selected[lo:hi + 1] = True
-            else:  # wraps past the last beam
-                selected[lo:] = True
-                selected[:hi + 1] = True
+        if (high - low + 1 >= n).any():
+            return None
+        # The union of the intervals [lo, hi] (mod n) by a difference array: +1
+        # where one starts, -1 past its end; a wrapping one also covers beam 0 on.
+        lo, hi = low % n, high % n
+        marks = np.bincount(lo, minlength=n + 1) - np.bincount(hi + 1, minlength=n + 1)
+        marks[0] += np.count_nonzero(lo > hi)
+        selected = np.cumsum(marks[:n]) > 0
         return np.flatnonzero(selected)
