@@ -261,3 +261,38 @@ def test_metrics_count_recall_errors_switches_and_false_tracks():
 def test_configs_reject_bad_values(make, field):
     with pytest.raises(ValueError, match=field):
         make()
+
+
+def _segments_by_loop(points, jump_distance, min_points):
+    """Jump segmentation beam by beam: a reference for ``segment_jumps``."""
+    n = len(points)
+    valid = [not np.isnan(points[i, 0]) for i in range(n)]
+    link = [valid[i] and valid[(i + 1) % n]
+            and math.dist(points[i], points[(i + 1) % n]) <= jump_distance for i in range(n)]
+    labels, label = [-1] * n, -1
+    if not any(valid):
+        return np.array(labels)
+    starts = [i for i in range(n) if valid[i] and not link[i - 1]]
+    for k in (range(starts[0], starts[0] + n) if starts else range(n)):
+        i = k % n
+        if valid[i]:
+            if i in starts or label < 0:  # a new segment (or the one closed ring)
+                label += 1
+            labels[i] = label
+    labels = np.array(labels)
+    sizes = {lab: int((labels == lab).sum()) for lab in set(labels.tolist()) - {-1}}
+    kept = sorted(lab for lab, size in sizes.items() if size >= min_points)
+    return np.array([kept.index(lab) if lab in kept else -1 for lab in labels.tolist()])
+
+
+def test_jump_segmentation_matches_a_beam_by_beam_loop():
+    from mjcrowd.perception.detection import segment_jumps
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        n = int(rng.integers(1, 40))
+        points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0)
+        points[rng.random(n) < rng.random()] = np.nan
+        jump, min_points = float(rng.uniform(0.05, 0.4)), int(rng.integers(1, 4))
+        np.testing.assert_array_equal(segment_jumps(points, jump, min_points),
+                                      _segments_by_loop(points, jump, min_points))
