@@ -11,7 +11,7 @@ EVAL_ARGS ?=
 .PHONY: help install test eval ladder bench train finetune video clean
 
 help:
-	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies"
+	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies (and Ray, for sweeps)"
 	@echo "make test      run the test suite (installs first if needed)"
 	@echo "make eval      ORCA and every shipped checkpoint, 500 test cases, both worlds: tables, gap, video, figures -> $(OUT)/"
 	@echo "make ladder    the sim-to-real ladder for ORCA and every shipped checkpoint, 5 and 10 humans -> $(OUT)/ladder/"
@@ -27,7 +27,7 @@ $(BIN)/activate:
 # The stamp re-runs the install when pyproject.toml changes.
 $(VENV)/.installed: pyproject.toml | $(BIN)/activate
 	# torch==2.13.0 resolves to the local CPU build on the project's machines.
-	$(PY) -m pip install --quiet -e ".[test]"
+	$(PY) -m pip install --quiet -e ".[test,sweep]"
 	touch $@
 
 install: $(VENV)/.installed

@@ -157,13 +157,30 @@ def _policy_kwargs(args) -> dict:
     return {}
 
 
-def _cmd_eval(args) -> int:
-    from mjcrowd.evaluation.evaluate import EvalSpec, case_seeds, evaluate
-    from mjcrowd.evaluation.metrics import format_table
+def eval_request(args):
+    """What ``mjcrowd eval`` evaluates for its parsed arguments: ``(EvalSpec, case seeds)``.
+    A sweep's cells (``mjcrowd.evaluation.sweep``) are made by this too."""
+    from mjcrowd.evaluation.evaluate import EvalSpec, case_seeds
 
     seeds = case_seeds(args.split, args.cases, args.seed_start)
-    env_kwargs = _env_kwargs(args)
-    spec = EvalSpec(policy=args.policy, policy_kwargs=_policy_kwargs(args), env_kwargs=env_kwargs)
+    spec = EvalSpec(policy=args.policy, policy_kwargs=_policy_kwargs(args), env_kwargs=_env_kwargs(args))
+    return spec, seeds
+
+
+def parse_eval_args(argv: list[str]) -> argparse.Namespace:
+    """``mjcrowd eval`` arguments, parsed and checked as the command does; a
+    bad one raises ValueError (a sweep names the cell it came from)."""
+    args = build_parser(_RaisingParser).parse_args(["eval", *argv])
+    _check_args(args)
+    return args
+
+
+def _cmd_eval(args) -> int:
+    from mjcrowd.evaluation.evaluate import evaluate
+    from mjcrowd.evaluation.metrics import format_table
+
+    spec, seeds = eval_request(args)
+    env_kwargs = spec.env_kwargs
     _, summary = evaluate(spec, seeds, out_dir=args.out, workers=args.workers, progress=not args.quiet,
                           overwrite=args.overwrite)
     source = f"seeds {seeds[0]}-{seeds[-1]}" if args.seed_start is not None else f"{args.split} split"
@@ -299,6 +316,19 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from mjcrowd.evaluation.sweep import default_out, format_sweep_table, load_sweep, run_sweep
+
+    sweep = load_sweep(args.spec)
+    out = args.out or default_out(sweep)
+    result = run_sweep(sweep, out, cpus=args.cpus, address=args.address, overwrite=args.overwrite,
+                       progress=not args.quiet)
+    print(format_sweep_table(result))
+    print(f"wrote {os.path.join(out, '<cell>')}/ ({len(result.summaries)} cells) and "
+          f"{os.path.join(out, 'sweep.csv')}; {len(result.ran)} chunks played, {len(result.skipped)} on file")
+    return 0
+
+
 def _at_least_one(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -307,7 +337,7 @@ def _at_least_one(text: str) -> int:
 
 
 def _add_case_arguments(parser: argparse.ArgumentParser, policy_required: bool = True) -> None:
-    names = "orca, straight, sh-sacgnn, h-sacgnn or sacgnn"
+    names = "orca, straight, sh-sacgnn, h-sacgnn, sacgnn, sarl or rgl"
     parser.add_argument("--policy", required=policy_required,
                         help=names if policy_required else f"{names} (default: none; or --policies)")
     parser.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space in m")
@@ -362,8 +392,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"mjcrowd: error: {message} (`{self.prog} --help` lists the options)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="mjcrowd", description="Robot navigation in crowds: benchmark CLI.")
+class _RaisingParser(_Parser):
+    """The CLI's parser for arguments that come from a file (a sweep's cells): errors raise."""
+
+    def error(self, message: str):
+        raise ValueError(message)
+
+
+def build_parser(parser_class: type[_Parser] = _Parser) -> argparse.ArgumentParser:
+    parser = parser_class(prog="mjcrowd", description="Robot navigation in crowds: benchmark CLI.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     ev = sub.add_parser("eval", help="evaluate a policy on the CrowdNav test cases")
@@ -424,6 +461,21 @@ def build_parser() -> argparse.ArgumentParser:
             action.help = ("--footprint: the true radius on the footprint rungs even for a policy trained at 0.3 m "
                            "(a stress test); --no-footprint: 0.3 m everywhere (default: ORCA and straight take "
                            "the true radius, a trained policy its checkpoint's)")
+
+    sweep = sub.add_parser("sweep", help="a grid of eval cells from a TOML file, as Ray tasks (local or a cluster)")
+    sweep.add_argument("spec", help="the sweep's TOML file (e.g. sweeps/smoke.toml; format in mjcrowd.evaluation.sweep)")
+    sweep.add_argument("--out", default=None,
+                       help="directory for OUT/<cell>/ (the files of eval), sweep.csv and the finished chunks; "
+                            "the same sweep there resumes, another is refused (default: the spec's out, "
+                            "else outputs/sweeps/<spec file name>)")
+    sweep.add_argument("--overwrite", action="store_true", help="replace another sweep in --out instead of refusing")
+    sweep.add_argument("--cpus", type=_at_least_one, default=None,
+                       help="CPUs of the local Ray instance, one per task (default: every core)")
+    sweep.add_argument("--address", default=None, metavar="auto|HOST:PORT",
+                       help="join a running Ray cluster (`ray start --head`) instead of starting a local one "
+                            "(default: none, local)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(func=_cmd_sweep)
 
     report = sub.add_parser("report", help="Tables I and II, the gap table and the ladder tables from a directory's runs")
     report.add_argument("--dir", default="outputs/eval", help="directory whose */gap.json (and */ladder.json) to gather")

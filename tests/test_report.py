@@ -5,7 +5,11 @@ import pytest
 from mjcrowd.cli import main
 from mjcrowd.evaluation.gap import run_gap
 from mjcrowd.evaluation.paper_results import PAPER_TABLES
-from mjcrowd.evaluation.report import load_gap_runs, policy_label, write_report
+from mjcrowd.evaluation.gap import pair_statistics
+from mjcrowd.evaluation.metrics import EpisodeRecord, summarize
+from mjcrowd.evaluation.report import gap_comparison, load_gap_runs, policy_comparisons, policy_label, write_report
+from mjcrowd.evaluation.run_dir import read_episodes
+from mjcrowd.evaluation.statistics import format_p, mcnemar_exact, paired_records, wilson_interval
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +36,21 @@ def test_report_gathers_every_gap_run_into_the_paper_tables(gap_dir):
     m = saved["summaries"]["mujoco"]["success_rate"]
     h = saved["summaries"]["holonomic"]["success_rate"]
     row = next(line for line in gap.splitlines() if line.startswith("| ORCA | 10 |"))
-    assert row.split(" | ")[2:5] == [f"{h:.3f}", f"{m:.3f}", f"{m - h:+.3f}"]
+    assert [cell.split(" [")[0] for cell in row.split(" | ")[2:5]] == [f"{h:.3f}", f"{m:.3f}", f"{m - h:+.3f}"]
+    # ... each rate with its Wilson interval, the change with its paired interval and McNemar's p.
+    n = saved["summaries"]["mujoco"]["episodes"]
+    low, high = wilson_interval(round(h * n), n)
+    assert row.split(" | ")[2] == f"{h:.3f} [{low:.3f}, {high:.3f}]"
+    paired = paired_records(*(read_episodes(gap_dir / "orca_h10" / world / "episodes.jsonl").values()
+                              for world in ("holonomic", "mujoco")))
+    assert row.split(" | ")[4:6] == [f"{paired.difference:+.3f} [{paired.low:+.3f}, {paired.high:+.3f}]",
+                                     format_p(paired.p_mcnemar)]
+    # Tables I and II: success, collision and timeout cells carry their intervals too.
+    orca = next(line for line in table_one.splitlines() if line.startswith("| ORCA | holonomic"))
+    s = json.loads((gap_dir / "orca_h5" / "gap.json").read_text())["summaries"]["holonomic"]
+    for cell, outcome in zip(orca.split(" | ")[2:5], ("success", "collision", "timeout")):
+        low, high = wilson_interval(round(s[f"{outcome}_rate"] * 2), 2)
+        assert cell == f"{s[f'{outcome}_rate']:.3f} [{low:.3f}, {high:.3f}]"
 
 
 def test_report_labels_and_errors(gap_dir, tmp_path, capsys):
@@ -40,3 +58,54 @@ def test_report_labels_and_errors(gap_dir, tmp_path, capsys):
     assert policy_label("sh-sacgnn", {"trained_world": "mujoco"}) == "SH-SACGNN (fine-tuned in MuJoCo)"
     assert main(["report", "--dir", str(tmp_path)]) == 2
     assert "no gap.json" in capsys.readouterr().err
+
+
+def _record(seed: int, outcome: str) -> EpisodeRecord:
+    return EpisodeRecord(case=seed, seed=seed, outcome=outcome, nav_time=10.0, steps=40, discomfort_steps=0,
+                         discomfort_gap_sum=0.0, min_gap=0.5, path_length=8.0, human_collisions=0, return_=1.0,
+                         human_starts=[])
+
+
+def _fake_gap_run(root, name: str, policy: str, outcomes: dict[str, list[str]]) -> None:
+    """A gap run's files, written by hand: gap.json and each world's episodes.jsonl."""
+    records = {world: [_record(seed, o) for seed, o in enumerate(seq)] for world, seq in outcomes.items()}
+    for world, recs in records.items():
+        (root / name / world).mkdir(parents=True)
+        (root / name / world / "episodes.jsonl").write_text(
+            "".join(json.dumps(r.to_json()) + "\n" for r in recs))
+    payload = {"policy": policy, "policy_kwargs": {}, "env_kwargs": {"n_humans": 5},
+               "summaries": {w: summarize(r) for w, r in records.items()},
+               "pairs": pair_statistics(records["holonomic"], records["mujoco"])}
+    (root / name / "gap.json").write_text(json.dumps(payload))
+
+
+def test_gap_and_policies_are_paired_comparisons_on_the_same_cases(tmp_path):
+    s, c, t = "success", "collision", "timeout"
+    # SACGNN and SH-SACGNN on the same 12 cases. Holonomic: SH-SACGNN wins 5 cases SACGNN loses
+    # and loses 1 it wins. MuJoCo: SACGNN loses 6 of its holonomic successes and gains none.
+    sacgnn = {"holonomic": [s] * 6 + [c] * 5 + [s], "mujoco": [c] * 6 + [c] * 5 + [s]}
+    sh = {"holonomic": [s] * 11 + [t], "mujoco": [s] * 6 + [t] * 6}
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", sacgnn)
+    _fake_gap_run(tmp_path, "sh-sacgnn_h5", "sh-sacgnn", sh)
+    runs = load_gap_runs(tmp_path)
+    gap = gap_comparison(runs[0])  # SACGNN: holonomic 7/12, MuJoCo 1/12, lost 6, gained 0
+    assert (gap.n, gap.lost, gap.gained) == (12, 6, 0)
+    assert gap.difference == -0.5 and gap.p_mcnemar == mcnemar_exact(6, 0) == 2 * 0.5 ** 6
+    d = [-1.0] * 6 + [0.0] * 6  # the per-case differences: sd (ddof 1) / sqrt(n)
+    mean = sum(d) / 12
+    se = (sum((x - mean) ** 2 for x in d) / 11 / 12) ** 0.5
+    assert abs(gap.se - se) < 1e-12 and abs(gap.low - (mean - 1.959963984540054 * se)) < 1e-9
+    table = policy_comparisons(runs)
+    holonomic = next(line for line in table.splitlines() if line.startswith("| 5 | holonomic |"))
+    cells = holonomic.removesuffix(" |").split(" | ")
+    assert cells[2:4] == ["SACGNN", "SH-SACGNN"]
+    assert cells[7] == "5 / 1" and cells[8] == f"{mcnemar_exact(1, 5):.3f}"  # only B / only A succeeds
+    assert cells[6].startswith(f"{(11 - 7) / 12:+.3f} [")
+    mujoco = next(line for line in table.splitlines() if line.startswith("| 5 | MuJoCo |"))
+    assert mujoco.split(" | ")[7] == "6 / 1"  # SH-SACGNN alone on cases 0-5, SACGNN alone on case 11
+    text, _ = write_report(tmp_path)
+    assert "## The learned policies compared, case by case" in text and table in text
+    # Runs on different cases are not paired.
+    (tmp_path / "sh-sacgnn_h5" / "mujoco" / "episodes.jsonl").write_text(
+        json.dumps(_record(99, s).to_json()) + "\n")
+    assert "| 5 | MuJoCo |" not in policy_comparisons(load_gap_runs(tmp_path))

@@ -12,6 +12,7 @@ import dataclasses
 import json
 import multiprocessing
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from tqdm import tqdm
@@ -60,17 +61,27 @@ def case_seeds(split: str | None, cases: int, seed_start: int | None = None) -> 
     return list(range(seed_start, seed_start + cases))
 
 
-# Worker state: each process builds its env and policy once.
+# Worker state: each process builds its env and policy once (per spec).
 _worker = {}
 
 
-def _init_worker(spec: EvalSpec) -> None:
+def _one_torch_thread() -> None:
     torch = sys.modules.get("torch")
     if torch is not None:  # two workers on two cores: one thread each
         torch.set_num_threads(1)
+
+
+def _init_worker(spec: EvalSpec) -> None:
+    # First: a forked worker must not start an OpenMP team (loading the
+    # policy's weights copies tensors), since the parent's cannot be forked.
+    _one_torch_thread()
+    if _worker.get("env") is not None:
+        _worker["env"].close()
     _worker.clear()
     _worker["env"] = _make_env(spec)
     _worker["policy"] = make_policy(spec.policy, **spec.policy_kwargs)
+    _one_torch_thread()  # a policy that imported torch just now (a Ray worker's first task)
+    _worker["spec"] = spec.to_json()
 
 
 def _make_env(spec: EvalSpec):
@@ -82,6 +93,30 @@ def _make_env(spec: EvalSpec):
 def _run_case(task: tuple[int, int]) -> EpisodeRecord:
     case, seed = task
     return run_episode(_worker["env"], _worker["policy"], seed, case)
+
+
+def play(spec: EvalSpec, tasks) -> Iterator[EpisodeRecord]:
+    """The episode loop of every evaluation: play ``(case, seed)`` tasks in this
+    process, with one env and policy per spec, built on first use and kept.
+
+    ``evaluate`` runs it in-process (one worker; its pool workers run the same
+    ``_run_case`` on what ``_init_worker`` built), and a sweep's Ray task
+    (``mjcrowd.evaluation.sweep``) runs it on its chunk of cases. Each
+    case's random streams come from its seed, so a record does not depend on
+    which process played it or after which other case.
+    """
+    if _worker.get("spec") != spec.to_json():
+        _init_worker(spec)
+    for task in tasks:
+        yield _run_case(task)
+
+
+def write_summary(out_dir: str | Path, spec: EvalSpec, seeds: list[int], records: list[EpisodeRecord]) -> dict:
+    """``summary.json`` of a finished run (records in seed order); returns the summary."""
+    summary = summarize(records)
+    payload = {"spec": spec.to_json(), "seeds": [seeds[0], seeds[-1]], **summary}
+    atomic_write_text(Path(out_dir) / run_dir.SUMMARY_FILE, json.dumps(payload, indent=2))
+    return summary
 
 
 def evaluate(
@@ -123,20 +158,17 @@ def evaluate(
         if sink is not None:
             sink.close()
     records = [dataclasses.replace(done[s], case=index[s]) for s in seeds]
-    summary = summarize(records)
     if out_dir is not None:
-        payload = {"spec": spec.to_json(), "seeds": [seeds[0], seeds[-1]], **summary}
-        atomic_write_text(Path(out_dir) / run_dir.SUMMARY_FILE, json.dumps(payload, indent=2))
-    return records, summary
+        return records, write_summary(out_dir, spec, seeds, records)
+    return records, summarize(records)
 
 
 def _map(spec: EvalSpec, tasks, workers: int):
     if not tasks:
         return
     if workers <= 1:
-        _init_worker(spec)
-        for task in tasks:
-            yield _run_case(task)
+        _init_worker(spec)  # a fresh env and policy for every evaluation, as each pool worker builds its own
+        yield from play(spec, tasks)
         return
     # Fork keeps start-up cheap; every worker builds its own env and policy.
     context = multiprocessing.get_context("fork")

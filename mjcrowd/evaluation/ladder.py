@@ -25,13 +25,12 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
-
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.config import EnvConfig
 from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.evaluate import EvalSpec, evaluate
 from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.evaluation.statistics import paired_records
 from mjcrowd.perception.metrics import TOTALS, summarise
 from mjcrowd.policies import make_policy
 from mjcrowd.rungs import LADDER, Rung, factor_rungs, for_policy
@@ -79,16 +78,6 @@ def plan(rungs, env_kwargs: dict, footprint: bool) -> list[PlannedRung]:
         planned.append(PlannedRung(preset, rung, kwargs, seen.get(key)))
         seen.setdefault(key, preset.name)
     return planned
-
-
-def _paired_change(before: list[EpisodeRecord], after: list[EpisodeRecord]) -> tuple[float, float]:
-    """Mean and standard error of the per-case change in success (paired by seed)."""
-    a = {r.seed: r.outcome == "success" for r in before}
-    d = np.array([float(r.outcome == "success") - float(a[r.seed]) for r in after if r.seed in a])
-    if len(d) == 0:
-        return math.nan, math.nan
-    se = float(np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else 0.0
-    return float(d.mean()), se
 
 
 def perception_summary(records: list[EpisodeRecord]) -> dict | None:
@@ -140,8 +129,9 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
         change = None
         if base is not None:
             before, after = summaries[base.directory], summaries[source]
-            mean, se = _paired_change(records[base.directory], records[source])
-            change = {"compared_to": base.preset.name, "success_rate": mean, "success_rate_se": se,
+            paired = paired_records(records[base.directory], records[source])
+            change = {"compared_to": base.preset.name, "success_rate": paired.difference,
+                      "success_rate_se": paired.se,
                       **{k: after[k] - before[k] for k in ("collision_rate", "timeout_rate", "nav_time")}}
         rows.append({
             "name": p.preset.name,

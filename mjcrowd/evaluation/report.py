@@ -4,21 +4,40 @@ and the ladder tables from ``mjcrowd ladder`` outputs (``*/ladder.json``).
 ``make eval`` runs one ``mjcrowd gap`` per policy and crowd size into
 ``outputs/eval/<name>/``; ``mjcrowd report --dir outputs/eval`` reads every
 ``gap.json`` below it and writes ``report.md`` (the paper-format tables next
-to the paper's figures, and the gap table) and ``gap.png``.
+to the paper's figures, the gap table and the paired comparisons of the
+learned policies) and ``gap.png``.
+
+Every rate carries its Wilson 95 % interval. The gap is a paired comparison
+(the same cases in both worlds): the change in success with its paired 95 %
+interval and McNemar's exact p, from the per-case outcome table in
+``gap.json``. Policies are compared the same way, case by case, from the
+runs' ``episodes.jsonl`` (``mjcrowd.evaluation.statistics``).
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
 import numpy as np
 
+from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.evaluation.paper_results import DISPLAY_NAMES, PAPER_TABLES
+from mjcrowd.evaluation.statistics import (
+    format_interval,
+    format_p,
+    format_rate,
+    paired_from_counts,
+    paired_records,
+    rate_interval,
+)
 
 WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
 # Rows in the order the paper lists its methods.
 _ORDER = ("orca", "straight", "sacgnn", "h-sacgnn", "sh-sacgnn")
+# Compared with each other case by case, at each crowd size and in each world.
+FAMILY = ("sacgnn", "h-sacgnn", "sh-sacgnn")
 
 
 def policy_label(policy: str, policy_kwargs: dict) -> str:
@@ -38,6 +57,7 @@ def load_gap_runs(directory: str | Path) -> list[dict]:
         run = json.loads(path.read_text())
         run["label"] = policy_label(run["policy"], run["policy_kwargs"])
         run["humans"] = run["env_kwargs"].get("n_humans", 5)
+        run["dir"] = str(path.parent)
         runs.append(run)
     if not runs:
         raise ValueError(f"no gap.json under {directory}; run `mjcrowd gap --out {directory}/NAME ...` first")
@@ -49,8 +69,8 @@ def load_gap_runs(directory: str | Path) -> list[dict]:
 
 
 def _cells(s: dict) -> list[str]:
-    return [f"{s['success_rate']:.3f}", f"{s['collision_rate']:.3f}", f"{s['timeout_rate']:.3f}",
-            f"{s['nav_time']:.2f}"]
+    """Success, collision and timeout with their Wilson 95 % intervals, and the time."""
+    return [*(format_rate(s[f"{o}_rate"], s["episodes"]) for o in OUTCOMES), f"{s['nav_time']:.2f}"]
 
 
 def _paper_cells(values) -> list[str]:
@@ -64,7 +84,7 @@ def paper_tables(runs: list[dict]) -> str:
         number = {5: "Table I: ", 10: "Table II: "}.get(humans, "")
         out.append(f"### {number}{humans} humans")
         out.append("")
-        out.append("| method | world | success | collision | timeout | time (s) |")
+        out.append("| method | world | success [95 %] | collision [95 %] | timeout [95 %] | time (s) |")
         out.append("|---|---|---|---|---|---|")
         for run in (r for r in runs if r["humans"] == humans):
             for world, name in WORLD_NAMES.items():
@@ -73,23 +93,79 @@ def paper_tables(runs: list[dict]) -> str:
             out.append("| " + " | ".join([f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic",
                                           *_paper_cells(values)]) + " |")
         out.append("")
+    out.append("Rates with Wilson 95 % intervals; the paper's rows as published (no interval).")
+    out.append("")
     return "\n".join(out)
+
+
+def gap_comparison(run: dict):
+    """The gap in success as a paired comparison: MuJoCo against holonomic on the same cases,
+    from gap.json's per-case outcome table (``statistics.PairedComparison``)."""
+    confusion = run["pairs"]["confusion"]
+    count = lambda a, b: confusion.get(f"{a}->{b}", 0)
+    others = [o for o in OUTCOMES if o != "success"]
+    return paired_from_counts(run["pairs"]["cases"], sum(count("success", o) for o in OUTCOMES),
+                              lost=sum(count("success", o) for o in others),
+                              gained=sum(count(o, "success") for o in others))
+
+
+def _change(paired) -> str:
+    return f"{paired.difference:+.3f} {format_interval(paired.low, paired.high, '{:+.3f}')}"
 
 
 def gap_table(runs: list[dict]) -> str:
     """One row per policy and crowd size: the success it loses and what the loss is made of."""
-    out = ["| policy | humans | success holonomic | success MuJoCo | change | outcome agreement "
-           "| tracking error mean (m) | turn rate mean (rad/s) | episodes with contact "
-           "| MuJoCo collisions: with contact / disc only |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| policy | humans | success holonomic [95 %] | success MuJoCo [95 %] | change [paired 95 %] "
+           "| McNemar p | outcome agreement | tracking error mean (m) | turn rate mean (rad/s) "
+           "| episodes with contact | MuJoCo collisions: with contact / disc only |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for run in runs:
         h, m, p = run["summaries"]["holonomic"], run["summaries"]["mujoco"], run["pairs"]
+        paired = gap_comparison(run)
         out.append("| " + " | ".join([
-            run["label"], str(run["humans"]), f"{h['success_rate']:.3f}", f"{m['success_rate']:.3f}",
-            f"{m['success_rate'] - h['success_rate']:+.3f}", f"{p['outcome_agreement']:.3f}",
-            f"{p['tracking_error_mean']:.3f}", f"{p['omega_mean']:.2f}", f"{p['episodes_with_contact']:.3f}",
-            f"{p['collisions_with_contact']} / {p['collisions_disc_only']}"]) + " |")
+            run["label"], str(run["humans"]), format_rate(h["success_rate"], h["episodes"]),
+            format_rate(m["success_rate"], m["episodes"]), _change(paired), format_p(paired.p_mcnemar),
+            f"{p['outcome_agreement']:.3f}", f"{p['tracking_error_mean']:.3f}", f"{p['omega_mean']:.2f}",
+            f"{p['episodes_with_contact']:.3f}", f"{p['collisions_with_contact']} / {p['collisions_disc_only']}"])
+            + " |")
+    out += ["", "Change: MuJoCo minus holonomic success, paired by case (normal interval of the per-case "
+                "differences); McNemar: exact two-sided test on the cases whose success differs."]
     return "\n".join(out)
+
+
+def _episodes(run: dict, world: str, cache: dict) -> dict | None:
+    """A gap run's episodes in one world, by seed (None when its episodes.jsonl is missing)."""
+    from mjcrowd.evaluation.run_dir import EPISODES_FILE, read_episodes
+
+    key = (run["dir"], world)
+    if key not in cache:
+        path = Path(run["dir"]) / world / EPISODES_FILE
+        cache[key] = read_episodes(path) if path.exists() else None
+    return cache[key]
+
+
+def policy_comparisons(runs: list[dict], family=FAMILY) -> str:
+    """The learned policies against each other, case by case: every pair of
+    runs of ``family`` at the same crowd size, in each world, on the cases
+    both played. Empty when no crowd size has two such runs."""
+    out, cache = [], {}
+    for humans in sorted({r["humans"] for r in runs}):
+        members = [r for r in runs if r["humans"] == humans and r["policy"] in family]
+        for world, world_name in WORLD_NAMES.items():
+            for a, b in itertools.combinations(members, 2):
+                first, second = _episodes(a, world, cache), _episodes(b, world, cache)
+                if not first or not second or set(first) != set(second):
+                    continue  # not the same cases: no pairing
+                paired = paired_records(first.values(), second.values())
+                out.append("| " + " | ".join([
+                    str(humans), world_name, a["label"], b["label"], format_rate(paired.rate_a, paired.n),
+                    format_rate(paired.rate_b, paired.n), _change(paired), f"{paired.gained} / {paired.lost}",
+                    format_p(paired.p_mcnemar)]) + " |")
+    if not out:
+        return ""
+    header = ["| humans | world | A | B | success A [95 %] | success B [95 %] | B − A [paired 95 %] "
+              "| cases only B / only A succeeds | McNemar p |", "|---|---|---|---|---|---|---|---|---|"]
+    return "\n".join(header + out)
 
 
 def plot_gap(runs: list[dict], path: str | Path) -> Path:
@@ -99,17 +175,27 @@ def plot_gap(runs: list[dict], path: str | Path) -> Path:
     labels = [f"{r['label']}\n{r['humans']} humans".replace(" (", "\n(") for r in runs]
     holonomic = [r["summaries"]["holonomic"]["success_rate"] for r in runs]
     mujoco = [r["summaries"]["mujoco"]["success_rate"] for r in runs]
+
+    def error_bars(world):  # Wilson 95 %, as distances below and above the bar
+        spans = [(s["success_rate"], rate_interval(s["success_rate"], s["episodes"]))
+                 for s in (r["summaries"][world] for r in runs)]
+        return np.array([[rate - low for rate, (low, _) in spans], [high - rate for rate, (_, high) in spans]])
+
     x = np.arange(len(runs))
     fig = Figure(figsize=(max(6.0, 1.5 * len(runs)), 4.0), layout="constrained")
     ax = fig.add_subplot()
-    ax.bar(x - 0.2, holonomic, 0.4, label="holonomic (kinematic)", color="#4c72b0")
-    ax.bar(x + 0.2, mujoco, 0.4, label="MuJoCo (skid-steer + PID)", color="#dd8452")
+    bars = {"capsize": 2, "error_kw": {"elinewidth": 0.8, "ecolor": "#333333"}}
+    ax.bar(x - 0.2, holonomic, 0.4, yerr=error_bars("holonomic"), label="holonomic (kinematic)", color="#4c72b0",
+           **bars)
+    ax.bar(x + 0.2, mujoco, 0.4, yerr=error_bars("mujoco"), label="MuJoCo (skid-steer + PID)", color="#dd8452",
+           **bars)
     for xi, (a, b) in enumerate(zip(holonomic, mujoco)):
         ax.text(xi - 0.2, a + 0.01, f"{a:.2f}", ha="center", va="bottom", fontsize=8)
         ax.text(xi + 0.2, b + 0.01, f"{b:.2f}", ha="center", va="bottom", fontsize=8)
     ax.set_xticks(x, labels, fontsize=8)
     ax.set_ylim(0, 1.25)
-    ax.set_ylabel("success rate, 500 test cases")
+    cases = sorted({r["summaries"]["mujoco"]["episodes"] for r in runs})
+    ax.set_ylabel(f"success rate, {' / '.join(map(str, cases))} cases (95 % Wilson)")
     ax.set_title("The sim-to-real gap: same policy, same cases")
     ax.legend(loc="upper left", fontsize=8, ncols=2)
     path = Path(path)
@@ -159,6 +245,9 @@ def write_report(directory: str | Path) -> tuple[str, Path]:
     parts, figures = [], []
     if runs:
         parts += ["## Tables I and II", "", paper_tables(runs), "## The sim-to-real gap", "", gap_table(runs), ""]
+        comparisons = policy_comparisons(runs)
+        if comparisons:
+            parts += ["## The learned policies compared, case by case", "", comparisons, ""]
         figures.append(plot_gap(runs, directory / "gap.png"))
     if ladders:
         figure = plot_ladder(ladders, directory / "ladder.png")
