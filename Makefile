@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval ladder bench train finetune video clean
+.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune video clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies (and Ray, for sweeps)"
@@ -19,6 +19,7 @@ help:
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
+	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -96,6 +97,19 @@ video: install
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 $(ARGS)
+
+# CrowdNav's value-based baselines (training/value_train.py): ORCA imitation,
+# then value-based RL. The default budget is CrowdNav's schedule with a quarter
+# of its gradient batches per episode and 15 imitation epochs (of 50), sized for
+# about an hour per run on one core; VALUE_BUDGET="" runs CrowdNav's full one
+# (10k episodes x 100 batches, several hours). make train-rgl HUMANS=10 ARGS="--resume"
+HUMANS ?= 5
+VALUE_BUDGET ?= --il-epochs 15 --rl-episodes 10000 --batches-per-episode 25 --val-interval 500
+train-sarl: install
+	$(PY) -m training.value_train --variant sarl --n-humans $(HUMANS) $(VALUE_BUDGET) $(ARGS)
+
+train-rgl: install
+	$(PY) -m training.value_train --variant rgl --n-humans $(HUMANS) $(VALUE_BUDGET) $(ARGS)
 
 # Physics-aware fine-tuning: SAC continues in the MuJoCo world from a holonomic
 # run's latest.pt (the run's critics are needed; best.pt has none).

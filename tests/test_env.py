@@ -152,8 +152,8 @@ def test_bad_env_config_names_the_problem(kwargs, message):
 
 
 def test_bad_inputs():
-    with pytest.raises(ValueError, match="unknown policy 'rgl'"):
-        make_policy("rgl")
+    with pytest.raises(ValueError, match="unknown policy 'dwa'"):
+        make_policy("dwa")
     from mjcrowd.config import AgentConfig
 
     with pytest.raises(ValueError, match="radius"):

@@ -18,8 +18,9 @@ import sys
 from pathlib import Path
 
 from mjcrowd.atomic import atomic_write, atomic_write_text
-from mjcrowd.policies.checkpoint import load_checkpoint, load_model
+from mjcrowd.policies.checkpoint import FORMAT, checkpoint_format, load_checkpoint, load_model
 from mjcrowd.policies.shipped import CHECKPOINT_DIR, MANIFEST
+from mjcrowd.policies.value_networks import VALUE_FORMAT, load_value_model
 
 # A developer tool, run from the repository root: the records are docs, not package data.
 RUN_RECORDS = Path("docs") / "runs"
@@ -29,9 +30,12 @@ RECORD_FILES = ("config.json", "train.csv", "validation.csv", "learning_curve.pn
 def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS) -> dict:
     run_dir = Path(run_dir)
     best = run_dir / "best.pt"
-    model, payload = load_model(best)  # refuses a corrupt or mismatched file
+    # Refuses a corrupt or mismatched file. SARL/RGL runs (training.value_train) have their own format.
+    value_based = checkpoint_format(best) == VALUE_FORMAT
+    model, payload = load_value_model(best) if value_based else load_model(best)
     config = json.loads((run_dir / "config.json").read_text())
-    latest = load_checkpoint(run_dir / "latest.pt")["training"]["state"]
+    latest = load_checkpoint(run_dir / "latest.pt", expected_format=VALUE_FORMAT if value_based else FORMAT)
+    latest = latest["training"]["state"]
     with open(run_dir / "validation.csv", newline="") as f:
         validation = list(csv.DictReader(f))
     best_row = max(validation, key=lambda r: float(r["success"]))
@@ -51,7 +55,9 @@ def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS) -> dict:
         "rl_episodes_planned": config["rl_episodes"],
         "rl_episodes_at_checkpoint": int(payload.get("episodes", best_row["episodes"])),
         "rl_episodes_trained": latest["episodes"],
-        "updates_per_step": config["updates_per_step"],
+        # SAC runs: updates per env step; SARL/RGL runs: gradient batches per episode.
+        **({"batches_per_episode": config["batches_per_episode"]} if value_based
+           else {"updates_per_step": config["updates_per_step"]}),
         "validation_success": float(best_row["success"]),
         "validation_collision": float(best_row["collision"]),
         "validation_timeout": float(best_row["timeout"]),

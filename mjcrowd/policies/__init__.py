@@ -1,6 +1,7 @@
 """Policies by name. ``make_policy("orca", safety_space=0.15)``,
 ``make_policy("sh-sacgnn", n_humans=5)`` (the shipped checkpoint) or
-``make_policy("sh-sacgnn", checkpoint="runs/x/best.pt")``."""
+``make_policy("sh-sacgnn", checkpoint="runs/x/best.pt")``; ``make_policy("sarl", n_humans=5)``
+and ``make_policy("rgl", n_humans=10)`` for CrowdNav's value-based planners."""
 
 from __future__ import annotations
 
@@ -9,7 +10,10 @@ from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
 
-TRAINED = ("sh-sacgnn", "h-sacgnn", "sacgnn")
+SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn")
+# CrowdNav's value-based planners (mjcrowd.policies.value_policy).
+VALUE_BASED = ("sarl", "rgl")
+TRAINED = SACGNN_FAMILY + VALUE_BASED
 
 
 def _trained_policy(variant: str):
@@ -28,10 +32,24 @@ def _trained_policy(variant: str):
     return build
 
 
+def _value_policy(variant: str):
+    def build(checkpoint=None, n_humans: int = 5, deterministic: bool | None = None, trained_world: str = "holonomic",
+              numerics: str = NUMERICS_DEFAULT, depth: int | None = None, width: int | None = None):
+        from mjcrowd.policies.shipped import shipped_checkpoint
+        from mjcrowd.policies.value_policy import ValuePolicy
+
+        # ``deterministic`` is accepted for the CLI's sake: the planner's argmax always is.
+        path = checkpoint or shipped_checkpoint(variant, n_humans, trained_world)
+        return ValuePolicy(path, expected_variant=variant, depth=depth, width=width, numerics=numerics)
+
+    return build
+
+
 POLICIES = {
     "orca": OrcaPolicy,
     "straight": StraightToGoalPolicy,
-    **{variant: _trained_policy(variant) for variant in TRAINED},
+    **{variant: _trained_policy(variant) for variant in SACGNN_FAMILY},
+    **{variant: _value_policy(variant) for variant in VALUE_BASED},
 }
 
 
@@ -41,4 +59,4 @@ def make_policy(name: str, **kwargs) -> Policy:
     return POLICIES[name](**kwargs)
 
 
-__all__ = ["POLICIES", "Policy", "TRAINED", "make_policy"]
+__all__ = ["POLICIES", "Policy", "SACGNN_FAMILY", "TRAINED", "VALUE_BASED", "make_policy"]

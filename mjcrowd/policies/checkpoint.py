@@ -50,19 +50,19 @@ def trained_body_radius(env_kwargs: dict) -> tuple[float, bool]:
     return EnvConfig(footprint=footprint, robot=AgentConfig(radius=radius)).robot_body_radius, footprint
 
 
-def save_checkpoint(path: str | Path, payload: dict) -> None:
-    """Atomically: a crash leaves the previous checkpoint intact, never half a file."""
-    atomic_write(path, lambda tmp: torch.save({"format": FORMAT, **payload}, tmp))
+def save_checkpoint(path: str | Path, payload: dict, format: str = FORMAT) -> None:
+    """Atomically: a crash leaves the previous checkpoint intact, never half a file.
+    ``format``: FORMAT (the SACGNN family) or value_networks.VALUE_FORMAT (SARL, RGL)."""
+    atomic_write(path, lambda tmp: torch.save({"format": format, **payload}, tmp))
 
 
-def load_checkpoint(path: str | Path, map_location="cpu") -> dict:
-    path = Path(path)
+def _read(path: Path, map_location="cpu"):
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
         with warnings.catch_warnings():  # torch's note on foreign pickle protocols
             warnings.filterwarnings("ignore", message="Detected pickle protocol")
-            payload = torch.load(path, map_location=map_location, weights_only=True)
+            return torch.load(path, map_location=map_location, weights_only=True)
     except Exception as error:  # torch raises several types for bad files
         # Not chained: torch's own message advises loading without
         # weights_only, which would run whatever code the file holds.
@@ -70,12 +70,29 @@ def load_checkpoint(path: str | Path, map_location="cpu") -> dict:
             f"checkpoint {path} is corrupt or not an mjcrowd checkpoint (only tensors and plain values are "
             f"loaded): {_load_failure_reason(error)}"
         ) from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise CheckpointError(f"{path} is not an mjcrowd checkpoint (expected format {FORMAT!r})")
+
+
+def load_checkpoint(path: str | Path, map_location="cpu", expected_format: str = FORMAT) -> dict:
+    path = Path(path)
+    payload = _read(path, map_location)
+    if not isinstance(payload, dict) or payload.get("format") != expected_format:
+        found = payload.get("format") if isinstance(payload, dict) else None
+        if isinstance(found, str) and found.startswith("mjcrowd-"):
+            raise CheckpointError(f"{path} is a {found!r} checkpoint, not {expected_format!r} "
+                                  f"(a checkpoint of another policy family)")
+        raise CheckpointError(f"{path} is not an mjcrowd checkpoint (expected format {expected_format!r})")
     for key in ("network", "model"):
         if key not in payload:
             raise CheckpointError(f"checkpoint {path} has no {key!r} entry")
     return payload
+
+
+def checkpoint_format(path: str | Path) -> str | None:
+    """The ``format`` a checkpoint file declares (None where it declares none);
+    a missing or corrupt file raises ``CheckpointError`` as ``load_checkpoint``."""
+    payload = _read(Path(path))
+    found = payload.get("format") if isinstance(payload, dict) else None
+    return found if isinstance(found, str) else None
 
 
 # Sentences of torch's load errors that give advice rather than the reason.
