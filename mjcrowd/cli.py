@@ -22,6 +22,7 @@ from mjcrowd.config import (
 )
 from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.numerics import PRESETS as NUMERICS_PRESETS
+from mjcrowd.rungs import TRAINED_ON
 
 # The env flags are made from EnvConfig's scalar fields (int, float, bool,
 # str), so a new field is a new flag with the config's own default. Nested
@@ -137,7 +138,17 @@ def _env_kwargs(args) -> dict:
         value = base.get(name) if on is None else (config() if on else None)
         if value is not None or name in base:
             kwargs[name] = value
+    if rung is None and getattr(args, "footprint", None) is None and _is_trained(args):
+        # A trained policy runs at the radius it was trained with (its checkpoint's
+        # footprint), as on every rung; ORCA keeps the protocol's 0.3 m unless told.
+        kwargs["footprint"] = _policy_uses_footprint(args)
     return kwargs
+
+
+def _is_trained(args) -> bool:
+    from mjcrowd.policies import TRAINED
+
+    return getattr(args, "policy", None) in TRAINED
 
 
 def _policy_kwargs(args) -> dict:
@@ -342,8 +353,9 @@ def _add_case_arguments(parser: argparse.ArgumentParser, policy_required: bool =
                         help=names if policy_required else f"{names} (default: none; or --policies)")
     parser.add_argument("--safety-space", type=float, default=0.0, help="ORCA safety space in m")
     parser.add_argument("--checkpoint", default=None, help="trained policies: checkpoint file (default: the shipped one)")
-    parser.add_argument("--trained-world", default="holonomic", choices=WORLDS,
-                        help="trained policies: the shipped checkpoint trained (fine-tuned) in this world")
+    parser.add_argument("--trained-world", default="holonomic", choices=TRAINED_ON,
+                        help="trained policies: the shipped checkpoint trained (fine-tuned) in this world or on "
+                             "this ladder rung (e.g. holonomic+footprint)")
     parser.add_argument("--deterministic", action="store_true",
                         help="trained policies: the actor's mean action (default: the mean for SACGNN and H-SACGNN; "
                              "SH-SACGNN samples and selects)")

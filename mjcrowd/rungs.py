@@ -136,6 +136,9 @@ def _ladder() -> tuple[Rung, ...]:
 
 
 LADDER = _ladder()
+# Where a shipped checkpoint can have been trained: a world (training's --world)
+# or a rung (training's --rung); ``--trained-world`` picks among them.
+TRAINED_ON = tuple(dict.fromkeys((*WORLDS, *(rung.name for rung in LADDER))))
 # Every preset by name, in ladder order; "+perception" is another name of "real".
 RUNGS: dict[str, Rung] = {rung.name: rung for rung in LADDER}
 ALIASES = {"+perception": "real"}

@@ -420,10 +420,13 @@ def test_ship_command_line(tmp_path, capsys):
     assert "training.ship: error:" in capsys.readouterr().err and not (tmp_path / "records").exists()
 
 
-def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path):
+def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path, monkeypatch):
     """--rung trains in the rung's world with its factors; the checkpoint
-    records the footprint, so the policy knows its trained radius."""
+    records the footprint, so the policy knows its trained radius; shipped,
+    it is found by ``--trained-world <rung>``, and shipping again is refused."""
+    from mjcrowd.policies import shipped
     from mjcrowd.robots.scout_mini.constants import CIRCUMSCRIBED_RADIUS
+    from training import ship as ship_module
 
     config = TrainConfig(out=str(tmp_path / "run"), rung="holonomic+footprint",
                          **{**TINY, "n_humans": 2, "rl_episodes": 6, "val_interval": 3})
@@ -434,6 +437,17 @@ def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path):
     assert payload["env"]["footprint"] is True and payload["env"]["rung"] == "holonomic+footprint"
     policy = SacgnnPolicy(tmp_path / "run" / "best.pt")
     assert policy.trained_footprint and policy.trained_radius == pytest.approx(CIRCUMSCRIBED_RADIUS)
+    folder = tmp_path / "checkpoints"
+    folder.mkdir()
+    for module in (ship_module, shipped):
+        monkeypatch.setattr(module, "CHECKPOINT_DIR", folder)
+        monkeypatch.setattr(module, "MANIFEST", folder / "manifest.json")
+    entry = ship_module.ship(tmp_path / "run", records=tmp_path / "records")
+    assert (entry["file"], entry["world"]) == ("sh-sacgnn_h2_holonomic+footprint.pt", "holonomic+footprint")
+    assert make_policy("sh-sacgnn", n_humans=2, trained_world="holonomic+footprint").trained_footprint
+    with pytest.raises(ValueError, match="already shipped"):
+        ship_module.ship(tmp_path / "run", records=tmp_path / "records")
+    assert ship_module.ship(tmp_path / "run", records=tmp_path / "records", replace=True)["file"] == entry["file"]
     # A physical rung brings its factors into the training env.
     real = Trainer(TrainConfig(out=str(tmp_path / "real"), rung="real", **TINY))
     assert real.env_kwargs["world"] == "mujoco" and real.env_kwargs["perception"] is not None

@@ -27,7 +27,7 @@ RUN_RECORDS = Path("docs") / "runs"
 RECORD_FILES = ("config.json", "train.csv", "validation.csv", "learning_curve.png")
 
 
-def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS) -> dict:
+def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool = False) -> dict:
     run_dir = Path(run_dir)
     best = run_dir / "best.pt"
     # Refuses a corrupt or mismatched file. SARL/RGL runs (training.value_train) have their own format.
@@ -39,9 +39,14 @@ def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS) -> dict:
     with open(run_dir / "validation.csv", newline="") as f:
         validation = list(csv.DictReader(f))
     best_row = max(validation, key=lambda r: float(r["success"]))
-    world = config.get("world", "holonomic")  # runs from before the field existed trained holonomic
+    # Where it trained: its rung (training's --rung), else its world (runs from
+    # before the field existed trained holonomic). ``--trained-world`` selects it.
+    world = config.get("rung") or config.get("world", "holonomic")
     suffix = "" if world == "holonomic" else f"_{world}"
     name = f"{model.config.variant}_h{model.config.n_humans}{suffix}.pt"
+    if (CHECKPOINT_DIR / name).exists() and not replace:
+        # A shipped checkpoint is what the README's tables were measured with.
+        raise ValueError(f"{CHECKPOINT_DIR / name} is already shipped; pass --replace to replace it and its record")
     atomic_write(CHECKPOINT_DIR / name, lambda tmp: shutil.copyfile(best, tmp))
     entry = {
         "file": name,
@@ -81,9 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("run_dir", help="a finished run (best.pt, latest.pt, config.json, validation.csv)")
     parser.add_argument("--records", default=str(RUN_RECORDS),
                         help="folder for the run's record, relative to the current directory (default: %(default)s)")
+    parser.add_argument("--replace", action="store_true", help="replace a shipped checkpoint of the same name")
     args = parser.parse_args(argv)
     try:
-        entry = ship(args.run_dir, args.records)
+        entry = ship(args.run_dir, args.records, args.replace)
     except (OSError, ValueError) as error:  # CheckpointError is a ValueError
         print(f"training.ship: error: {error}", file=sys.stderr)
         return 2

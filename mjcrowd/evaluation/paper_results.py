@@ -20,5 +20,5 @@ PAPER_TABLES: dict[int, dict[str, tuple[float, float, float, float]]] = {
     },
 }
 
-DISPLAY_NAMES = {"orca": "ORCA", "rgl": "RGL", "sacgnn": "SACGNN", "h-sacgnn": "H-SACGNN",
+DISPLAY_NAMES = {"orca": "ORCA", "sarl": "SARL", "rgl": "RGL", "sacgnn": "SACGNN", "h-sacgnn": "H-SACGNN",
                  "sh-sacgnn": "SH-SACGNN", "straight": "straight to goal"}

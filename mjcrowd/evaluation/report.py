@@ -35,7 +35,7 @@ from mjcrowd.evaluation.statistics import (
 
 WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
 # Rows in the order the paper lists its methods.
-_ORDER = ("orca", "straight", "sacgnn", "h-sacgnn", "sh-sacgnn")
+_ORDER = ("orca", "straight", "sarl", "rgl", "sacgnn", "h-sacgnn", "sh-sacgnn")
 # Compared with each other case by case, at each crowd size and in each world.
 FAMILY = ("sacgnn", "h-sacgnn", "sh-sacgnn")
 
@@ -44,7 +44,8 @@ def policy_label(policy: str, policy_kwargs: dict) -> str:
     label = DISPLAY_NAMES.get(policy, policy)
     if policy_kwargs.get("trained_world", "holonomic") != "holonomic":
         world = policy_kwargs["trained_world"]
-        label += f" (fine-tuned in {WORLD_NAMES.get(world, world)})"
+        # A world: fine-tuned there from a holonomic run; a rung: trained on it.
+        label += f" (fine-tuned in {WORLD_NAMES[world]})" if world in WORLD_NAMES else f" (trained on {world})"
     if policy_kwargs.get("checkpoint"):
         label += f" ({Path(policy_kwargs['checkpoint']).name})"
     return label
