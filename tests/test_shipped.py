@@ -39,7 +39,7 @@ def test_shipped_checkpoint_navigates_in_the_holonomic_world(shipped):
     entry, policy = shipped
     assert policy.config.variant == entry["variant"] and policy.config.n_humans == entry["humans"]
     env = CrowdNavEnv(n_humans=entry["humans"])
-    # Every shipped policy scored >= 0.95 on the 100 validation cases; an
+    # Every shipped policy scored >= 0.87 on the 100 validation cases; an
     # untrained or mis-loaded network reaches the goal in none of these.
     outcomes = [run_episode(env, policy, seed).outcome for seed in range(6)]
     assert outcomes.count("success") >= 5, outcomes
@@ -52,7 +52,9 @@ def test_shipped_checkpoint_reaches_the_goal_in_the_mujoco_world(shipped):
     env.close()
     # The physical world costs some successes (the gap table), not all.
     assert sum(r.outcome == "success" for r in records) >= 1, [r.outcome for r in records]
-    assert all(r.path_length > 2.0 for r in records)
+    # A policy that never moves would not succeed; an early collision (a human
+    # walking into a robot that waits, as SARL's does at 10 humans) is allowed.
+    assert all(r.path_length > 2.0 for r in records if r.outcome != "collision")
 
 
 def test_unknown_crowd_size_names_the_alternatives():
