@@ -449,8 +449,10 @@ def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path, mo
         ship_module.ship(tmp_path / "run", records=tmp_path / "records")
     assert ship_module.ship(tmp_path / "run", records=tmp_path / "records", replace=True)["file"] == entry["file"]
     # A physical rung brings its factors into the training env.
-    real = Trainer(TrainConfig(out=str(tmp_path / "real"), rung="real", **TINY))
-    assert real.env_kwargs["world"] == "mujoco" and real.env_kwargs["perception"] is not None
-    assert real.env_kwargs["randomisation"] is not None and real.env_kwargs["actuation_delay"] > 0
+    physical = Trainer(TrainConfig(out=str(tmp_path / "randomised"), rung="+randomised", **TINY))
+    assert physical.env_kwargs["world"] == "mujoco" and physical.env_kwargs["perception"] is None
+    assert physical.env_kwargs["randomisation"] is not None and physical.env_kwargs["actuation_delay"] > 0
+    with pytest.raises(ValueError, match="has perception"):
+        TrainConfig(out=str(tmp_path / "real"), rung="real")
     with pytest.raises(ValueError, match="contradicts rung"):
         TrainConfig(out=str(tmp_path / "x"), rung="real", world="unicycle")
