@@ -38,6 +38,7 @@ from training.collector import VecCollector, outcome_rates
 from training.config import TrainConfig, parse_args
 from training.imitation import collect_demonstrations, pretrain
 from training.logger import CsvLog, open_tensorboard, write_scalars
+from training.run_loop import TrainingRun, run_command
 from training.replay import ReplayBuffer
 from training.sac import SacAgent
 
@@ -48,7 +49,7 @@ _VALIDATION_SEED = 12345
 TIMING_COLUMNS = ("wall_time", "demo_collect_s", "collect_s", "update_s")
 
 
-class Trainer:
+class Trainer(TrainingRun):
     def __init__(self, config: TrainConfig) -> None:
         self.config = config
         self.out = Path(config.out)
@@ -295,33 +296,11 @@ class Trainer:
                "collect_s": round(tick_time, 2), "update_s": round(update_time, 2)}
         self.train_log.write(row)
         charts = {"return", *rates}
-        write_scalars(self.tb, {("charts/" if k in charts else "losses/") + k: v for k, v in row.items()
-                                if isinstance(v, float) and k != "wall_time"}, self.state["episodes"])
-
-    def run(self) -> None:
-        self.prepare()
-        if self.state["stage"] == "imitation":
-            self.imitation()
-        self.reinforcement()
-        self.state["wall_time"] = self._wall()
-        self.checkpoint()
-        self.tb.close()
-        from training.plots import plot_learning_curve
-
-        plot_learning_curve(self.out)
-        print(f"done: {self.state['episodes']} RL episodes, {self.state['updates']} updates, "
-              f"{self.state['wall_time'] / 60:.1f} min; best validation success {self.state['best_success']:.2f}",
-              file=sys.stderr)
+        self.write_row_scalars(row, charts)
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        config = parse_args(argv)
-        Trainer(config).run()
-    except (ValueError, CheckpointError) as error:
-        print(f"training: error: {error}", file=sys.stderr)
-        return 2
-    return 0
+    return run_command(parse_args, Trainer, argv)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,7 @@ from mjcrowd.policies.value_networks import VALUE_FORMAT, ValueModel, ValueNetwo
 from mjcrowd.policies.value_policy import UNIT_ACTIONS, q_values
 from training.collector import outcome_rates
 from training.logger import CsvLog, open_tensorboard, write_scalars
+from training.run_loop import TrainingRun, run_command
 from training.value_collect import FIELDS, EpisodeCollector, discounted_returns
 from training.value_config import ValueTrainConfig, parse_args
 
@@ -129,7 +130,7 @@ def _values(values, robot: np.ndarray, humans: np.ndarray, chunk: int = 2048) ->
     return out
 
 
-class ValueTrainer:
+class ValueTrainer(TrainingRun):
     def __init__(self, config: ValueTrainConfig) -> None:
         self.config = c = config
         self.out = Path(c.out)
@@ -420,33 +421,11 @@ class ValueTrainer:
                "episodes_per_s": round(len(recent) / spent, 3) if spent > 0 else float("nan")}
         self.train_log.write(row)
         charts = {"return", "epsilon", "episodes_per_s", *rates}
-        write_scalars(self.tb, {("charts/" if k in charts else "losses/") + k: v for k, v in row.items()
-                                if isinstance(v, float) and k != "wall_time"}, self.state["episodes"])
-
-    def run(self) -> None:
-        self.prepare()
-        if self.state["stage"] == "imitation":
-            self.imitation()
-        self.reinforcement()
-        self.state["wall_time"] = self._wall()
-        self.checkpoint()
-        self.tb.close()
-        from training.plots import plot_learning_curve
-
-        plot_learning_curve(self.out)
-        print(f"done: {self.state['episodes']} RL episodes, {self.state['updates']} updates, "
-              f"{self.state['wall_time'] / 60:.1f} min; best validation success {self.state['best_success']:.2f}",
-              file=sys.stderr)
+        self.write_row_scalars(row, charts)
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        config = parse_args(argv)
-        ValueTrainer(config).run()
-    except (ValueError, CheckpointError) as error:
-        print(f"training: error: {error}", file=sys.stderr)
-        return 2
-    return 0
+    return run_command(parse_args, ValueTrainer, argv)
 
 
 if __name__ == "__main__":
