@@ -12,7 +12,7 @@ from training.logger import write_scalars
 
 
 class TrainingRun:
-    """A trainer with ``prepare``, ``imitation``, ``reinforcement``,
+    """A trainer with ``prepare``, ``imitation``, ``reinforcement``, ``validate``,
     ``checkpoint``, ``_wall``, ``state``, ``tb`` and ``out`` gets ``run``."""
 
     def run(self) -> None:
@@ -29,6 +29,15 @@ class TrainingRun:
         print(f"done: {self.state['episodes']} RL episodes, {self.state['updates']} updates, "
               f"{self.state['wall_time'] / 60:.1f} min; best validation success {self.state['best_success']:.2f}",
               file=sys.stderr)
+
+    def validate_and_checkpoint(self, bar) -> None:
+        """Validate, keep the best score (a strict improvement replaces best.pt), checkpoint, show both."""
+        val = self.validate()
+        best = val["success"] > self.state["best_success"]
+        if best:
+            self.state["best_success"] = val["success"]
+        self.checkpoint(best=best)
+        bar.set_postfix(val_success=val["success"], best=self.state["best_success"])
 
     def write_row_scalars(self, row: dict, charts: set[str]) -> None:
         """A training log row's float columns to TensorBoard: ``charts`` under

@@ -279,12 +279,7 @@ class Trainer(TrainingRun):
                     self._log_train(recent, losses, tick_time, update_time)
                     losses, tick_time, update_time = {}, 0.0, 0.0
                 if episodes % c.val_interval == 0 or episodes == c.rl_episodes:
-                    val = self.validate()
-                    best = val["success"] > self.state["best_success"]
-                    if best:
-                        self.state["best_success"] = val["success"]
-                    self.checkpoint(best=best)
-                    bar.set_postfix(val_success=val["success"], best=self.state["best_success"])
+                    self.validate_and_checkpoint(bar)
         bar.close()
 
     def _log_train(self, recent, losses, tick_time, update_time) -> None:

@@ -399,12 +399,7 @@ class ValueTrainer(TrainingRun):
                     self._log_train(recent, losses, collect_time, update_time)
                     losses, collect_time, update_time = {}, 0.0, 0.0
                 if episodes % c.val_interval == 0 or episodes == c.rl_episodes:
-                    val = self.validate()
-                    best = val["success"] > self.state["best_success"]
-                    if best:
-                        self.state["best_success"] = val["success"]
-                    self.checkpoint(best=best)
-                    bar.set_postfix(val_success=val["success"], best=self.state["best_success"])
+                    self.validate_and_checkpoint(bar)
         collector.close()
         bar.close()
 
