@@ -388,13 +388,40 @@ def test_fine_tuning_in_mujoco_starts_from_another_run(tmp_path):
     assert json.loads((tmp_path / "tuned" / "config.json").read_text())["init_from"] == str(source)
 
 
-def test_fine_tuning_needs_a_training_checkpoint(tmp_path):
+def test_fine_tuning_from_a_checkpoint_without_critics_needs_a_critic_warmup(tmp_path):
     _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
-    small = tmp_path / "run" / "best.pt"  # no critics: cannot continue SAC
-    with pytest.raises(CheckpointError, match="latest.pt"):
+    small = tmp_path / "run" / "best.pt"  # no critics: SAC cannot continue as it was
+    with pytest.raises(CheckpointError, match="latest.pt.*--critic-warmup"):
         Trainer(TrainConfig(out=str(tmp_path / "tuned"), init_from=str(small), **{**TINY, "n_humans": 2})).prepare()
     with pytest.raises(ValueError, match="world"):
         TrainConfig(world="gazebo")
+    with pytest.raises(ValueError, match="critic_warmup"):
+        TrainConfig(critic_warmup=-1)
+
+
+def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
+    _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
+    small = tmp_path / "run" / "best.pt"
+    policy = {k: v for k, v in load_model(small)[0].state_dict().items() if not k.startswith("critic.")}
+    config = TrainConfig(out=str(tmp_path / "tuned"), world="mujoco", init_from=str(small), critic_warmup=10_000,
+                         learning_starts=40, **{**TINY, "n_humans": 2, "rl_episodes": 4, "val_interval": 4})
+    trainer = Trainer(config)
+    fresh_critics = {k: v.clone() for k, v in trainer.agent.model.state_dict().items() if k.startswith("critic.")}
+    trainer.prepare()
+    trainer.reinforcement()
+    assert 0 < trainer.state["updates"] < config.critic_warmup
+    weights = trainer.agent.model.state_dict()
+    # The policy is the checkpoint's, untouched by the warm-up; only the critics learnt.
+    for name, tensor in policy.items():
+        torch.testing.assert_close(weights[name], tensor)
+    assert all(not torch.equal(weights[k], v) for k, v in fresh_critics.items())
+
+    # After the warm-up, updates reach the actor.
+    after = Trainer(dataclasses.replace(config, resume=True, rl_episodes=8, critic_warmup=trainer.state["updates"]))
+    after.prepare()
+    after.reinforcement()
+    actor = {k: v for k, v in after.agent.model.state_dict().items() if k.startswith("actor.")}
+    assert any(not torch.equal(v, policy[k]) for k, v in actor.items())
 
 
 def test_validation_curves_of_several_runs(tmp_path):

@@ -39,8 +39,12 @@ class TrainConfig:
     +randomised, real, ...): its world and factors. Empty: ``world`` with every factor off. Randomised physics
     is drawn from each training case's own seed, so the test cases' draws are never seen."""
     init_from: str = ""
-    """A training checkpoint (a run's latest.pt) to start SAC from; skips imitation. Used to fine-tune.
+    """A checkpoint to start SAC from; skips imitation. Used to fine-tune. A run's latest.pt brings its critics
+    and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs ``critic_warmup``.
     With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
+    critic_warmup: int = 0
+    """Updates that train the critics alone (encoder, actor and selection held) before full SAC updates: fresh
+    critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
@@ -100,7 +104,7 @@ class TrainConfig:
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):
             at_least(name, getattr(self, name), 1)
-        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts"):
+        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts", "critic_warmup"):
             at_least(name, getattr(self, name), 0)
         for name in ("il_lr", "lr", "updates_per_step"):
             positive(name, getattr(self, name))

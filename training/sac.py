@@ -131,6 +131,22 @@ class SacAgent:
     def update(self, batch: dict) -> dict[str, float]:
         return self.update_fast(batch) if self.fast else self.update_reference(batch)
 
+    def update_critics(self, batch: dict) -> dict[str, float]:
+        """The critic step alone, on features of the held encoder: fresh critics
+        learn the values of a loaded actor before it follows them (a fine-tune
+        from a checkpoint that has no critics). The encoder, actor and selection
+        network take no step; the target critics follow by Polyak."""
+        b = self.tensors(batch)
+        m = self.model
+        targets = self.targets_fast if self.fast else self.targets
+        critic_target, _ = targets(b)
+        with torch.no_grad():
+            state = encode_fast(m.encoder, b["agents"], b["hidden"]) if self.fast else m.encoder(
+                b["agents"], b["hidden"])[0]
+        q1, critic_loss = self._critic_step(state, b["action"], critic_target)
+        self._polyak()
+        return {"critic": critic_loss.item(), "q": q1.mean().item()}
+
     def update_fast(self, batch: dict) -> dict[str, float]:
         """update_reference() with the exact rewrites: fast encoder, shared actor
         body on s', critics frozen during the actor loss (the critic gradients

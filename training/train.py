@@ -104,22 +104,45 @@ class Trainer(TrainingRun):
         saved = payload.get("training")
         if saved is None:
             raise CheckpointError(f"{path} is not a training checkpoint (it has no critics); pass a run's latest.pt")
+        self._check_network(path, payload)
+        return saved
+
+    def _check_network(self, path: Path, payload: dict) -> None:
         if payload["network"] != network_config_to_dict(self.network_config):
             raise CheckpointError(f"{path} was trained with another network config: {payload['network']}")
-        return saved
 
     def _start_from(self, path: Path) -> None:
         """Fine-tuning: the networks, targets and optimisers of another run;
         fresh counters and an empty replay buffer (its data came from another
         world). Validating first makes episode 0 the starting point, so
         ``best.pt`` is only replaced by a policy that does better here."""
-        self.agent.load_state_dict(self._training_payload(path)["agent"])
+        payload = load_checkpoint(path, map_location=self.device)
+        if "training" in payload:
+            self._check_network(path, payload)
+            self.agent.load_state_dict(payload["training"]["agent"])
+        else:
+            self._start_from_deploy_checkpoint(path, payload)
         self.agent.set_lr(self.config.lr)  # the loaded optimiser state carries the old run's rate
         self.state["stage"] = "rl"
         val = self.validate()
         self.state["best_success"] = val["success"]
         print(f"starting from {path}: validation in the {self.config.rung or self.config.world} world {val}", file=sys.stderr)
         self.checkpoint(best=True)
+
+    def _start_from_deploy_checkpoint(self, path: Path, payload: dict) -> None:
+        """The encoder, actor and selection network of a checkpoint without
+        critics; the critics keep their fresh weights and learn first
+        (``critic_warmup``), with fresh optimisers."""
+        if self.config.critic_warmup == 0:
+            raise CheckpointError(f"{path} is not a training checkpoint (it has no critics); pass a run's "
+                                  "latest.pt, or --critic-warmup N to start fresh critics on its actor")
+        self._check_network(path, payload)
+        fresh = self.agent.model.state_dict()
+        missing = [k for k in fresh if k not in payload["model"] and not k.startswith("critic.")]
+        if missing:
+            raise CheckpointError(f"{path} lacks {len(missing)} policy weights (e.g. {missing[0]})")
+        self.agent.model.load_state_dict({**fresh, **payload["model"]})
+        self.agent.sync_target()
 
     def _resume(self, latest: Path) -> None:
         saved = self._training_payload(latest)
@@ -264,7 +287,8 @@ class Trainer(TrainingRun):
                 owed += steps * c.updates_per_step
             while owed >= 1.0:
                 batch = self.replay.sample(c.batch_size, self.rng)
-                for k, v in self.agent.update(batch).items():
+                update = self.agent.update_critics if self.state["updates"] < c.critic_warmup else self.agent.update
+                for k, v in update(batch).items():
                     losses.setdefault(k, []).append(v)
                 self.state["updates"] += 1
                 owed -= 1.0
