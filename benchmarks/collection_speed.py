@@ -54,10 +54,10 @@ def main() -> None:
         model = SacgnnModel(NetworkConfig(n_humans=n)).eval()
         generator = torch.Generator().manual_seed(0)
 
-        def act(observations, agents, hidden):
+        def act(observations, agents, hidden, mask):
             with torch.no_grad():
-                return model.decide(torch.from_numpy(agents), torch.from_numpy(hidden),
-                                    generator=generator)["action"].numpy()
+                return model.decide(torch.from_numpy(agents), torch.from_numpy(hidden), generator=generator,
+                                    mask=None if mask is None else torch.from_numpy(mask))["action"].numpy()
 
         collectors = {rung.name: VecCollector({"n_humans": n, "history_len": HISTORY_LEN, **rung.env_kwargs()},
                                               args.n_envs, HISTORY_LEN) for rung in LADDER}

@@ -102,7 +102,7 @@ def measure(n_humans: int, device: str, seconds: float, n_envs: int) -> dict:
     collector.start(10**9, rng)
     generator = torch.Generator().manual_seed(0)
 
-    def act(observations, agents, hidden):
+    def act(observations, agents, hidden, mask):  # mask: None, this env has no perception
         out = agent.model.decide(torch.from_numpy(agents).to(device), torch.from_numpy(hidden).to(device),
                                  generator=None if device != "cpu" else generator)
         return out["action"].cpu().numpy()

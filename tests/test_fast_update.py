@@ -124,3 +124,22 @@ def test_fast_encoder_matches_forward():
     model = copy.deepcopy(agent.model)
     assert torch.equal(model.decide(b["agents"], b["hidden"], deterministic=True)["action"],
                        agent.model.decide(b["agents"], b["hidden"], deterministic=True)["action"])
+
+
+def test_fast_encoder_ignores_masked_agents_as_the_forward_does():
+    torch.manual_seed(2)
+    agent = SacAgent(NetworkConfig(n_humans=4), 3e-4, 0.05, 0.99, 0.005)
+    b = agent.tensors(_batch(4, 16, seed=5))
+    mask = torch.ones(16, 5, dtype=torch.bool)
+    mask[:, 2] = False
+    mask[3, 1:] = False  # no human seen at all
+    garbage = b["agents"].clone()
+    garbage[:, 2] = 1e3
+    garbage[3, 1:] = -7.0
+    with torch.no_grad():
+        state = encode_fast(agent.model.encoder, b["agents"], b["hidden"], mask)
+        # What a masked slot holds changes nothing, bit for bit.
+        assert torch.equal(encode_fast(agent.model.encoder, garbage, b["hidden"], mask), state)
+        assert not torch.equal(encode_fast(agent.model.encoder, garbage, b["hidden"]), state)
+        state_ref, _ = agent.model.encoder(b["agents"], b["hidden"], mask)
+    assert _rel(state, state_ref) <= RTOL32_LOSS

@@ -479,7 +479,25 @@ def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path, mo
     physical = Trainer(TrainConfig(out=str(tmp_path / "randomised"), rung="+randomised", **TINY))
     assert physical.env_kwargs["world"] == "mujoco" and physical.env_kwargs["perception"] is None
     assert physical.env_kwargs["randomisation"] is not None and physical.env_kwargs["actuation_delay"] > 0
-    with pytest.raises(ValueError, match="has perception"):
-        TrainConfig(out=str(tmp_path / "real"), rung="real")
     with pytest.raises(ValueError, match="contradicts rung"):
         TrainConfig(out=str(tmp_path / "x"), rung="real", world="unicycle")
+
+
+def test_training_on_a_perception_rung_keeps_the_masks(tmp_path):
+    """On the `real` rung the humans come through LiDAR: slots of unseen humans
+    are masked, and the replay buffer, its file and the SAC update carry the masks."""
+    config = TrainConfig(out=str(tmp_path / "run"), rung="real", **{**TINY, "n_humans": 8, "il_episodes": 2,
+                                                                    "rl_episodes": 4, "val_interval": 4})
+    trainer = Trainer(config)
+    trainer.run()
+    replay = trainer.replay
+    assert replay.masked and trainer.state["updates"] > 0
+    masks = replay.mask[:replay.size]
+    assert masks[:, 0].all() and not masks.all()  # the robot is always there; some humans were not seen
+    resumed = Trainer(dataclasses.replace(config, resume=True))
+    resumed.prepare()
+    np.testing.assert_array_equal(resumed.replay.next_mask[:replay.size], replay.next_mask[:replay.size])
+    with pytest.raises(ValueError, match="masked"):
+        ReplayBuffer(replay.capacity, replay.agents.shape[1:]).load(tmp_path / "run" / "replay.npz")
+    with pytest.raises(ValueError, match="mask"):
+        replay.add(**{k: v for k, v in replay.sample(2, np.random.default_rng(0)).items() if "mask" not in k})

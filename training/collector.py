@@ -9,7 +9,7 @@ import numpy as np
 from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.evaluation.metrics import OUTCOMES
-from mjcrowd.policies.features import network_inputs, stack_observations
+from mjcrowd.policies.features import inputs_and_mask
 
 
 @dataclasses.dataclass
@@ -31,14 +31,17 @@ def outcome_rates(results: list[EpisodeResult]) -> dict[str, float]:
 class VecCollector:
     """Steps ``n_envs`` envs in lockstep; finished envs start the next case.
 
-    ``act(observations, agents, hidden) -> actions (k, 2)`` decides for the
-    active envs. Case seeds come from ``seeds`` when given (validation), else
+    ``act(observations, agents, hidden, mask) -> actions (k, 2)`` decides for
+    the active envs; ``mask`` (k, 1+N) bool marks the agents present where the
+    env has perception (``humans_mask``), else it is None. Transitions then
+    carry ``mask`` and ``next_mask``. Case seeds come from ``seeds`` when given (validation), else
     they are drawn from ``rng`` in the training range (>= 2000).
     """
 
     def __init__(self, env_kwargs: dict, n_envs: int, history_len: int) -> None:
         self.envs = [CrowdNavEnv(**env_kwargs) for _ in range(n_envs)]
         self.history_len = history_len
+        self.masked = env_kwargs.get("perception") is not None
 
     def start(self, n_episodes: int, rng: np.random.Generator, seeds: list[int] | None = None) -> None:
         self._rng = rng
@@ -71,8 +74,8 @@ class VecCollector:
         arrays, network inputs) and the episodes that ended."""
         ids = sorted(self._obs)
         observations = [self._obs[i] for i in ids]
-        agents, hidden = network_inputs(stack_observations(observations), self.history_len)
-        actions = np.asarray(act(observations, agents, hidden), dtype=np.float64)
+        agents, hidden, mask = inputs_and_mask(observations, self.history_len, self.masked)
+        actions = np.asarray(act(observations, agents, hidden, mask), dtype=np.float64)
         next_observations, rewards, terminated, finished = [], [], [], []
         for k, i in enumerate(ids):
             obs, reward, term, trunc, info = self.envs[i].step(actions[k])
@@ -89,7 +92,7 @@ class VecCollector:
                     self._begin(i)
             else:
                 self._obs[i] = obs
-        next_agents, next_hidden = network_inputs(stack_observations(next_observations), self.history_len)
+        next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.history_len, self.masked)
         transitions = {
             "agents": agents,
             "hidden": hidden,
@@ -99,4 +102,6 @@ class VecCollector:
             "next_hidden": next_hidden,
             "terminated": np.asarray(terminated, np.float32),
         }
+        if mask is not None:
+            transitions["mask"], transitions["next_mask"] = mask, next_mask
         return transitions, finished

@@ -95,11 +95,6 @@ class TrainConfig:
             require(self.world in ("holonomic", rung_world),
                     f"world {self.world!r} contradicts rung {self.rung!r} (a {rung_world} rung); pass one of them")
             object.__setattr__(self, "world", rung_world)
-            # Perception masks empty slots; the replay buffer and the SAC update
-            # do not carry the mask yet, so training there would attend to them.
-            require(RUNGS[self.rung].perception is None,
-                    f"rung {self.rung!r} has perception, which training does not support yet (the replay buffer "
-                    "and the SAC update ignore humans_mask); train on +randomised or an earlier rung")
         choice("device", self.device, DEVICES)
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):

@@ -10,7 +10,7 @@ from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.policies import make_policy
-from mjcrowd.policies.features import network_inputs, stack_observations
+from mjcrowd.policies.features import inputs_and_mask
 
 
 def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
@@ -36,12 +36,13 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
             if term or trunc:
                 break
         outcomes[info["event"]] += 1
-        agents, hidden = network_inputs(stack_observations(observations), history_len)
+        agents, hidden, mask = inputs_and_mask(observations, history_len, env_kwargs.get("perception") is not None)
         chunks.append({
             "agents": agents[:-1], "hidden": hidden[:-1],
             "action": np.asarray(actions, np.float32), "reward": np.asarray(rewards, np.float32),
             "next_agents": agents[1:], "next_hidden": hidden[1:],
             "terminated": np.asarray(terminated, np.float32),
+            **({} if mask is None else {"mask": mask[:-1], "next_mask": mask[1:]}),
         })
         g, episode_returns = 0.0, []
         for r in reversed(rewards):

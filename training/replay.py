@@ -9,6 +9,8 @@ import numpy as np
 from mjcrowd.atomic import atomic_write
 
 _FIELDS = ("agents", "hidden", "action", "reward", "next_agents", "next_hidden", "terminated")
+# A masked buffer's extra fields: the agents present (perception rungs).
+_MASK_FIELDS = ("mask", "next_mask")
 
 
 class ReplayBuffer:
@@ -18,10 +20,18 @@ class ReplayBuffer:
 
     ``added`` counts every transition ever added (also those since
     overwritten); a checkpoint records it to know which buffer belongs to it.
+
+    ``masked``: every transition also holds ``mask`` and ``next_mask``
+    ((1+N,) bool, the agents present), as collected on a perception rung.
     """
 
-    def __init__(self, capacity: int, agents_shape: tuple[int, ...]) -> None:
+    def __init__(self, capacity: int, agents_shape: tuple[int, ...], masked: bool = False) -> None:
         self.capacity = capacity
+        self.masked = masked
+        self.fields = _FIELDS + (_MASK_FIELDS if masked else ())
+        if masked:
+            self.mask = np.ones((capacity, agents_shape[0]), bool)
+            self.next_mask = np.ones((capacity, agents_shape[0]), bool)
         self.agents = np.zeros((capacity, *agents_shape), np.float32)
         self.next_agents = np.zeros((capacity, *agents_shape), np.float32)
         self.hidden = np.zeros((capacity, 3), np.float32)
@@ -33,10 +43,17 @@ class ReplayBuffer:
         self.cursor = 0
         self.added = 0
 
-    def add(self, agents, hidden, action, reward, next_agents, next_hidden, terminated) -> None:
+    def add(self, agents, hidden, action, reward, next_agents, next_hidden, terminated,
+            mask=None, next_mask=None) -> None:
         """Add a batch of transitions (leading dimension = batch)."""
+        if self.masked != (mask is not None and next_mask is not None):
+            raise ValueError("a masked replay buffer takes transitions with mask and next_mask, an unmasked one "
+                             f"without (buffer masked: {self.masked}, mask given: {mask is not None})")
         n = len(reward)
         index = (self.cursor + np.arange(n)) % self.capacity
+        if self.masked:
+            self.mask[index] = mask
+            self.next_mask[index] = next_mask
         self.agents[index] = agents
         self.hidden[index] = hidden
         self.action[index] = action
@@ -52,7 +69,7 @@ class ReplayBuffer:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         index = rng.integers(0, self.size, batch_size)
-        return {name: getattr(self, name)[index] for name in _FIELDS}
+        return {name: getattr(self, name)[index] for name in self.fields}
 
     def rewind(self, n: int) -> int:
         """Drop the ``n`` newest transitions, as if they had never been added.
@@ -69,7 +86,7 @@ class ReplayBuffer:
             # Move the kept transitions, oldest first, to the front: the
             # buffer samples from [0, size).
             index = (oldest + np.arange(kept)) % self.capacity
-            for name in _FIELDS:
+            for name in self.fields:
                 array = getattr(self, name)
                 array[:kept] = array[index]
         self.size, self.cursor, self.added = kept, kept % self.capacity, self.added - n
@@ -79,18 +96,20 @@ class ReplayBuffer:
         """The filled part and the counters, written atomically."""
         atomic_write(path, lambda tmp: np.savez(
             tmp, size=self.size, cursor=self.cursor, added=self.added,
-            **{n: getattr(self, n)[: self.size] for n in _FIELDS}))
+            **{n: getattr(self, n)[: self.size] for n in self.fields}))
 
     def load(self, path: str | Path) -> None:
         with np.load(path) as data:
             size = int(data["size"])
             if size > self.capacity or data["agents"].shape[1:] != self.agents.shape[1:]:
                 raise ValueError(f"replay file {path} does not fit this buffer")
+            if ("mask" in data) != self.masked:
+                raise ValueError(f"replay file {path} is {'' if 'mask' in data else 'un'}masked, this buffer is not")
             # The file's oldest transition sits at its cursor (0 unless it was full).
             oldest = int(data["cursor"]) % size if size else 0
             # In a larger buffer the next slot must follow the newest: oldest first.
             reorder = size < self.capacity and oldest != 0
-            for name in _FIELDS:
+            for name in self.fields:
                 values = data[name]
                 getattr(self, name)[:size] = np.roll(values, -oldest, axis=0) if reorder else values
             self.size, self.cursor = size, (oldest if size == self.capacity else size)

@@ -87,7 +87,7 @@ class SacAgent:
         stored with terminated = 0 and bootstraps from the next state."""
         m, t = self.model, self.target
         not_done = 1.0 - b["terminated"]
-        next_state, _ = t.encoder(b["next_agents"], b["next_hidden"])
+        next_state, _ = t.encoder(b["next_agents"], b["next_hidden"], b.get("next_mask"))
         next_action, next_log_prob = m.actor.sample(next_state)
         q1_next, q2_next = t.critic(next_state, next_action)
         soft_value = torch.min(q1_next, q2_next) - self.alpha * next_log_prob
@@ -105,7 +105,7 @@ class SacAgent:
         s' shared by the 1-sample and the m-sample draws (drawn in the same order)."""
         m, t = self.model, self.target
         not_done = 1.0 - b["terminated"]
-        next_state = encode_fast(t.encoder, b["next_agents"], b["next_hidden"])
+        next_state = encode_fast(t.encoder, b["next_agents"], b["next_hidden"], b.get("next_mask"))
         mean, log_std = m.actor.distribution(next_state)
         next_action, next_log_prob = _sample_from(m.actor, mean, log_std)
         q1_next, q2_next = t.critic(next_state, next_action)
@@ -141,8 +141,8 @@ class SacAgent:
         targets = self.targets_fast if self.fast else self.targets
         critic_target, _ = targets(b)
         with torch.no_grad():
-            state = encode_fast(m.encoder, b["agents"], b["hidden"]) if self.fast else m.encoder(
-                b["agents"], b["hidden"])[0]
+            state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask")) if self.fast else m.encoder(
+                b["agents"], b["hidden"], b.get("mask"))[0]
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
         self._polyak()
         return {"critic": critic_loss.item(), "q": q1.mean().item()}
@@ -155,7 +155,7 @@ class SacAgent:
         m = self.model
         critic_target, selection_target = self.targets_fast(b)
 
-        state = encode_fast(m.encoder, b["agents"], b["hidden"])
+        state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask"))
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
 
         features = state.detach()
@@ -190,7 +190,7 @@ class SacAgent:
         m = self.model
         critic_target, selection_target = self.targets(b)
 
-        state, _ = m.encoder(b["agents"], b["hidden"])
+        state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
 
         features = state.detach()
@@ -225,7 +225,7 @@ class SacAgent:
         encoder learns from all of them."""
         b = self.tensors(batch)
         m = self.model
-        state, _ = m.encoder(b["agents"], b["hidden"])
+        state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
         mean, log_std = m.actor.distribution(state)
         bound = m.config.action_bound
         target = torch.atanh((b["action"] / bound).clamp(-0.999, 0.999))

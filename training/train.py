@@ -70,7 +70,7 @@ class Trainer(TrainingRun):
         self.rng = np.random.default_rng(config.seed)
         self.generator = torch.Generator().manual_seed(config.seed)
         agents_shape = (config.n_humans + 1, self.network_config.history_len, 7)
-        self.replay = ReplayBuffer(config.replay_size, agents_shape)
+        self.replay = ReplayBuffer(config.replay_size, agents_shape, masked=rung.perception is not None)
         self.state = {"stage": "imitation", "episodes": 0, "env_steps": 0, "updates": 0,
                       "best_success": -1.0, "wall_time": 0.0}
         self.train_log = CsvLog(self.out / "train.csv")
@@ -209,9 +209,10 @@ class Trainer(TrainingRun):
     # -- decisions, validation --------------------------------------------------
 
     def _act(self, deterministic: bool, generator):
-        def act(observations, agents, hidden):
+        def act(observations, agents, hidden, mask):
             out = self.agent.model.decide(torch.from_numpy(agents).to(self.device),
-                                          torch.from_numpy(hidden).to(self.device), deterministic, generator)
+                                          torch.from_numpy(hidden).to(self.device), deterministic, generator,
+                                          mask=None if mask is None else torch.from_numpy(mask).to(self.device))
             return out["action"].cpu().numpy()
         return act
 

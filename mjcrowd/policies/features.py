@@ -47,6 +47,14 @@ def network_inputs(batch: dict[str, np.ndarray], history_len: int) -> tuple[np.n
     return agents, hidden
 
 
+def inputs_and_mask(observations: list[dict], history_len: int, masked: bool):
+    """``network_inputs`` of a list of observations, and their ``agent_mask``
+    where ``masked`` (an env with perception), else None: without perception
+    every slot holds a human and the networks take no mask."""
+    batch = stack_observations(observations)
+    return (*network_inputs(batch, history_len), agent_mask(batch) if masked else None)
+
+
 def to_tensors(batch: dict[str, np.ndarray], history_len: int, device="cpu"):
     agents, hidden = network_inputs(batch, history_len)
     return torch.from_numpy(agents).to(device), torch.from_numpy(hidden).to(device)

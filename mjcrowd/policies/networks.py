@@ -233,7 +233,7 @@ class SacgnnModel(nn.Module):
 # Training-only fast path. Same maths as the forwards above, different
 # arithmetic (summation order), so it is NOT used by ``decide()`` or anything
 # that evaluates a checkpoint: only ``training/sac.py``'s update calls it.
-# It covers mask=None (what training passes).
+# Masks as ``StateEncoder.forward``: a masked agent gets no attention.
 # ---------------------------------------------------------------------------
 
 def _subgraph_pooled_fast(subgraph: SubgraphEncoder, vectors: torch.Tensor) -> torch.Tensor:
@@ -260,8 +260,9 @@ def _subgraph_pooled_fast(subgraph: SubgraphEncoder, vectors: torch.Tensor) -> t
     return pooled.squeeze(-2)
 
 
-def encode_fast(encoder: StateEncoder, agents: torch.Tensor, hidden: torch.Tensor) -> torch.Tensor:
-    """StateEncoder.forward(agents, hidden)[0] with mask=None, training-only.
+def encode_fast(encoder: StateEncoder, agents: torch.Tensor, hidden: torch.Tensor,
+                mask: torch.Tensor | None = None) -> torch.Tensor:
+    """StateEncoder.forward(agents, hidden, mask)[0], training-only.
     The GNN's input is cat([p, p]), so its Q/K/V product is p·(W_1 + W_2)ᵀ + b.
     Only the robot's row of the attention output is needed (row 0)."""
     p = _subgraph_pooled_fast(encoder.subgraph, agents)
@@ -274,5 +275,7 @@ def encode_fast(encoder: StateEncoder, agents: torch.Tensor, hidden: torch.Tenso
     k = nn.functional.linear(p, w[dim:2 * dim], bias[dim:2 * dim])  # separate products: contiguous k and v
     v = nn.functional.linear(p, w[2 * dim:], bias[2 * dim:])
     scores = q @ k.transpose(-1, -2) * gnn.scale  # (B, 1, A): the robot's row of the attention
+    if mask is not None:
+        scores = scores.masked_fill(~mask[:, None, :], -math.inf)
     robot = torch.relu(torch.softmax(scores, dim=-1) @ v)[:, 0]
     return torch.cat([robot, hidden], dim=-1)
