@@ -402,7 +402,8 @@ def test_fine_tuning_from_a_checkpoint_without_critics_needs_a_critic_warmup(tmp
 def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
     _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
     small = tmp_path / "run" / "best.pt"
-    policy = {k: v for k, v in load_model(small)[0].state_dict().items() if not k.startswith("critic.")}
+    loaded = load_model(small)[0].state_dict()
+    policy = {k: v for k, v in loaded.items() if k.startswith(("encoder.", "actor."))}
     config = TrainConfig(out=str(tmp_path / "tuned"), world="mujoco", init_from=str(small), critic_warmup=10_000,
                          learning_starts=40, **{**TINY, "n_humans": 2, "rl_episodes": 4, "val_interval": 4})
     trainer = Trainer(config)
@@ -411,10 +412,11 @@ def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
     trainer.reinforcement()
     assert 0 < trainer.state["updates"] < config.critic_warmup
     weights = trainer.agent.model.state_dict()
-    # The policy is the checkpoint's, untouched by the warm-up; only the critics learnt.
+    # The encoder and the actor are the checkpoint's, untouched by the warm-up; the value networks learnt.
     for name, tensor in policy.items():
         torch.testing.assert_close(weights[name], tensor)
     assert all(not torch.equal(weights[k], v) for k, v in fresh_critics.items())
+    assert any(not torch.equal(weights[k], v) for k, v in loaded.items() if k.startswith("selection."))
 
     # After the warm-up, updates reach the actor.
     after = Trainer(dataclasses.replace(config, resume=True, rl_episodes=8, critic_warmup=trainer.state["updates"]))
@@ -442,7 +444,8 @@ def test_ship_command_line(tmp_path, capsys):
 
     with pytest.raises(SystemExit) as exit_:
         ship_main(["--help"])
-    assert exit_.value.code == 0 and "--records" in capsys.readouterr().out
+    help_text = capsys.readouterr().out
+    assert exit_.value.code == 0 and {"--records", "--deploy-rule", "--turn-cost"} <= set(help_text.split())
     assert ship_main([str(tmp_path / "no-run"), "--records", str(tmp_path / "records")]) == 2
     assert "training.ship: error:" in capsys.readouterr().err and not (tmp_path / "records").exists()
 

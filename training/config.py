@@ -43,8 +43,8 @@ class TrainConfig:
     and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs ``critic_warmup``.
     With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
     critic_warmup: int = 0
-    """Updates that train the critics alone (encoder, actor and selection held) before full SAC updates: fresh
-    critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
+    """Updates that train the value networks alone (critics and selection; encoder and actor held) before full
+    SAC updates: fresh critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).

@@ -132,20 +132,29 @@ class SacAgent:
         return self.update_fast(batch) if self.fast else self.update_reference(batch)
 
     def update_critics(self, batch: dict) -> dict[str, float]:
-        """The critic step alone, on features of the held encoder: fresh critics
-        learn the values of a loaded actor before it follows them (a fine-tune
-        from a checkpoint that has no critics). The encoder, actor and selection
-        network take no step; the target critics follow by Polyak."""
+        """The value networks' steps alone (twin critics, and the selection
+        network, which the new world's rewards and radius also move), on
+        features of the held encoder: fresh critics learn the values of a
+        loaded actor before it follows them (a fine-tune from a checkpoint
+        that has no critics). The encoder and the actor take no step; the
+        targets follow by Polyak."""
         b = self.tensors(batch)
         m = self.model
         targets = self.targets_fast if self.fast else self.targets
-        critic_target, _ = targets(b)
+        critic_target, selection_target = targets(b)
         with torch.no_grad():
             state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask")) if self.fast else m.encoder(
                 b["agents"], b["hidden"], b.get("mask"))[0]
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
+        losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
+        if m.selection is not None:
+            selection_loss = F.mse_loss(m.selection(state, b["action"]), selection_target)
+            self.selection_optim.zero_grad(set_to_none=True)
+            selection_loss.backward()
+            self.selection_optim.step()
+            losses["selection"] = selection_loss.item()
         self._polyak()
-        return {"critic": critic_loss.item(), "q": q1.mean().item()}
+        return losses
 
     def update_fast(self, batch: dict) -> dict[str, float]:
         """update_reference() with the exact rewrites: fast encoder, shared actor
