@@ -20,6 +20,7 @@ from mjcrowd.config import (
     WORLDS,
     EnvConfig,
 )
+from mjcrowd.policies.decision_rules import DECISION_RULES
 from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.numerics import PRESETS as NUMERICS_PRESETS
 from mjcrowd.rungs import TRAINED_ON
@@ -162,10 +163,41 @@ def _policy_kwargs(args) -> dict:
             kwargs["trained_world"] = args.trained_world
         if args.deterministic:
             kwargs["deterministic"] = True
+        # Only when given: the kwargs identify a run (spec.json), and runs from
+        # before these flags must stay the same runs.
+        if args.rule is not None:
+            kwargs["rule"] = args.rule
+        if args.turn_cost is not None:
+            kwargs["turn_cost"] = args.turn_cost
         # Always recorded: runs with other numerics are other runs (run_dir refuses to mix them).
         kwargs["numerics"] = args.numerics
         return kwargs
     return {}
+
+
+# The flags that say where to run; with none of them, eval runs a shipped
+# checkpoint on its deploy rung.
+_WHERE_FLAGS = (*_RUNG_FIELDS, "randomised", "perception", "rung")
+
+
+def take_deploy_rung(args) -> str | None:
+    """``mjcrowd eval`` of a shipped checkpoint with no world, rung or factor
+    flag: sets ``args.rung`` to the checkpoint's ``deploy_rung`` (the rung it
+    was trained or fine-tuned on, see ``mjcrowd.policies.shipped``) and returns
+    it; None where nothing changes (a flag given, ``--checkpoint``, or the
+    deploy rung is the default world anyway)."""
+    from mjcrowd.policies import TRAINED
+    from mjcrowd.policies.shipped import shipped_entry
+
+    if getattr(args, "policy", None) not in TRAINED or args.checkpoint is not None:
+        return None
+    if any(getattr(args, flag, None) is not None for flag in _WHERE_FLAGS):
+        return None
+    rung = shipped_entry(args.policy, args.humans, args.trained_world).get("deploy_rung")
+    if rung is None or rung == args.default_world:
+        return None
+    args.rung = rung
+    return rung
 
 
 def eval_request(args):
@@ -173,6 +205,7 @@ def eval_request(args):
     A sweep's cells (``mjcrowd.evaluation.sweep``) are made by this too."""
     from mjcrowd.evaluation.evaluate import EvalSpec, case_seeds
 
+    take_deploy_rung(args)
     seeds = case_seeds(args.split, args.cases, args.seed_start)
     spec = EvalSpec(policy=args.policy, policy_kwargs=_policy_kwargs(args), env_kwargs=_env_kwargs(args))
     return spec, seeds
@@ -190,6 +223,10 @@ def _cmd_eval(args) -> int:
     from mjcrowd.evaluation.evaluate import evaluate
     from mjcrowd.evaluation.metrics import format_table
 
+    deploy_rung = take_deploy_rung(args)
+    if deploy_rung is not None:
+        print(f"{args.policy} trained on {args.trained_world}: evaluating on its deploy rung {deploy_rung} "
+              f"(training/checkpoints/manifest.json; --world or --rung chooses another)")
     spec, seeds = eval_request(args)
     env_kwargs = spec.env_kwargs
     _, summary = evaluate(spec, seeds, out_dir=args.out, workers=args.workers, progress=not args.quiet,
@@ -356,9 +393,16 @@ def _add_case_arguments(parser: argparse.ArgumentParser, policy_required: bool =
     parser.add_argument("--trained-world", default="holonomic", choices=TRAINED_ON,
                         help="trained policies: the shipped checkpoint trained (fine-tuned) in this world or on "
                              "this ladder rung (e.g. holonomic+footprint)")
+    parser.add_argument("--rule", default=None, choices=DECISION_RULES,
+                        help="SACGNN family: how it decides (mjcrowd.policies.decision_rules): selection (m samples, "
+                             "the selection network's best; SH-SACGNN only), mean (the actor's mean action) or "
+                             "turn-aware (selection less --turn-cost per radian off the robot's velocity) (default: "
+                             "a shipped checkpoint's deploy_rule, else selection for SH-SACGNN, mean for the others)")
+    parser.add_argument("--turn-cost", type=float, default=None,
+                        help="the turn-aware rule's score per radian of turn (default: the shipped checkpoint's "
+                             "deploy_turn_cost, else decision_rules.DEFAULT_TURN_COST)")
     parser.add_argument("--deterministic", action="store_true",
-                        help="trained policies: the actor's mean action (default: the mean for SACGNN and H-SACGNN; "
-                             "SH-SACGNN samples and selects)")
+                        help="trained policies: the same as --rule mean")
     parser.add_argument("--numerics", default=NUMERICS_DEFAULT, choices=tuple(NUMERICS_PRESETS),
                         help="trained policies: portable (float64, next point on a 0.1 mm grid: the same episodes "
                              "on any x86 CPU) or fast (float32, as trained)")
@@ -508,8 +552,31 @@ def _check_args(args) -> None:
         if not any(name.partition("@")[0] in TRAINED for name in names):
             raise ValueError(f"--checkpoint is for the trained policies ({', '.join(TRAINED)}); "
                              f"{', '.join(names)} {'takes' if len(names) == 1 else 'take'} none")
+    _check_rule_args(args)
     if hasattr(args, "case"):
         _case_seed(args)
+
+
+def _check_rule_args(args) -> None:
+    """--rule and --turn-cost: for the SACGNN family only, and --deterministic agrees."""
+    from mjcrowd.policies import SACGNN_FAMILY, VALUE_BASED
+
+    rule, turn_cost = getattr(args, "rule", None), getattr(args, "turn_cost", None)
+    if getattr(args, "deterministic", False) and rule not in (None, "mean"):
+        raise ValueError(f"--deterministic is --rule mean; --rule {rule} asks for another rule (pass one of them)")
+    if turn_cost is not None and rule not in (None, "turn-aware"):
+        raise ValueError(f"--turn-cost is for --rule turn-aware, not --rule {rule}")
+    given = [flag for flag, value in (("--rule", rule), ("--turn-cost", turn_cost)) if value is not None]
+    if not given:
+        return
+    names = [name.partition("@")[0] for name in (getattr(args, "policies", None) or [args.policy])]
+    value_based = [name for name in names if name in VALUE_BASED]
+    if value_based:
+        raise ValueError(f"{' and '.join(given)}: {', '.join(value_based)} take{'s' if len(value_based) == 1 else ''} "
+                         f"no decision rule (the planner takes the action of highest value)")
+    if not any(name in SACGNN_FAMILY for name in names):
+        raise ValueError(f"{' and '.join(given)} {'is' if len(given) == 1 else 'are'} for {', '.join(SACGNN_FAMILY)}; "
+                         f"{', '.join(names)} {'takes' if len(names) == 1 else 'take'} none")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -203,3 +203,59 @@ def test_every_flag_shows_its_default():
             if action.option_strings and not action.required and action.default is not argparse.SUPPRESS:
                 text = formatter._format_action(action)
                 assert "(default" in text, f"mjcrowd {name} {action.option_strings[0]}: {text}"
+
+
+def test_rule_flags_reach_the_policy_only_when_given(capsys):
+    from mjcrowd.cli import eval_request, parse_eval_args
+
+    plain, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", "--cases", "1"]))
+    # Runs from before the flags keep their policy_kwargs, so their --out directories stay theirs.
+    assert plain.policy_kwargs == {"n_humans": 5, "checkpoint": None, "numerics": "portable"}
+    spec, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", "--rule", "turn-aware", "--turn-cost", "0.2"]))
+    assert (spec.policy_kwargs["rule"], spec.policy_kwargs["turn_cost"]) == ("turn-aware", 0.2)
+    mean, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", "--deterministic", "--rule", "mean"]))
+    assert mean.policy_kwargs["deterministic"] is True and mean.policy_kwargs["rule"] == "mean"
+    eval_ = ["eval", "--cases", "1", "--quiet"]
+    assert "--deterministic is --rule mean; --rule selection" in _refused(
+        [*eval_, "--policy", "sh-sacgnn", "--deterministic", "--rule", "selection"], capsys)
+    for policy in ("sarl", "rgl"):
+        assert f"--rule: {policy} takes no decision rule" in _refused([*eval_, "--policy", policy, "--rule", "mean"],
+                                                                       capsys)
+    assert "--rule is for sh-sacgnn, h-sacgnn, sacgnn; orca takes none" in _refused(
+        [*eval_, "--policy", "orca", "--rule", "mean"], capsys)
+    assert "--turn-cost is for --rule turn-aware, not --rule selection" in _refused(
+        [*eval_, "--policy", "sh-sacgnn", "--rule", "selection", "--turn-cost", "1"], capsys)
+    assert "the selection rule scores samples with the selection network" in _refused(
+        [*eval_, "--policy", "sacgnn", "--rule", "selection"], capsys)
+    assert "invalid choice: 'best'" in _refused([*eval_, "--policy", "sh-sacgnn", "--rule", "best"], capsys)
+
+
+def test_eval_of_a_shipped_checkpoint_runs_on_its_deploy_rung_unless_told(monkeypatch, capsys):
+    from mjcrowd.cli import eval_request, parse_eval_args
+    from mjcrowd.evaluation import evaluate as evaluate_module
+    from mjcrowd.policies.shipped import CHECKPOINT_DIR
+
+    def where(*argv):
+        spec, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", *argv]))
+        return spec.env_kwargs["world"], spec.env_kwargs["footprint"]
+
+    # Fine-tuned in bare MuJoCo at 0.3 m: the mujoco rung at the policy's own radius.
+    assert where("--trained-world", "mujoco") == ("mujoco", False)
+    assert where("--trained-world", "holonomic+footprint") == ("holonomic", True)
+    assert where() == ("holonomic", False)
+    for told in (["--world", "holonomic"], ["--rung", "holonomic"], ["--no-footprint"], ["--observation-delay", "0"]):
+        assert where("--trained-world", "mujoco", *told)[0] == "holonomic", told
+    assert where("--trained-world", "mujoco", "--checkpoint", str(CHECKPOINT_DIR / "sh-sacgnn_h5_mujoco.pt")) == (
+        "holonomic", False)
+
+    played = []
+    monkeypatch.setattr(evaluate_module, "evaluate",
+                        lambda spec, seeds, **_: played.append(spec) or ([], {"success_rate": 1.0}))
+    monkeypatch.setattr("mjcrowd.evaluation.metrics.format_table", lambda rows: rows[0][0])
+    assert main(["eval", "--policy", "sh-sacgnn", "--trained-world", "mujoco", "--cases", "1", "--quiet"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == ("sh-sacgnn trained on mujoco: evaluating on its deploy rung mujoco "
+                      "(training/checkpoints/manifest.json; --world or --rung chooses another)")
+    assert "rung mujoco" in out[1] and played[0].env_kwargs["world"] == "mujoco"
+    assert main(["eval", "--policy", "sh-sacgnn", "--cases", "1", "--quiet"]) == 0
+    assert "deploy rung" not in capsys.readouterr().out

@@ -5,6 +5,9 @@
 The shipped file is the inference checkpoint (encoder, actor, selection
 network; no critics or optimiser state), so it stays small. The run's record
 (config, logs, learning curve) is copied to ``docs/runs/<name>/`` (``--records``).
+The entry says how to deploy it: on the rung it trained on (``deploy_rung``)
+and, for the SACGNN family, by ``--deploy-rule`` (``--turn-cost``), the
+variant's default unless told (see ``mjcrowd.policies.shipped``).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from pathlib import Path
 
 from mjcrowd.atomic import atomic_write, atomic_write_text
 from mjcrowd.policies.checkpoint import FORMAT, checkpoint_format, load_checkpoint, load_model
+from mjcrowd.policies.decision_rules import DECISION_RULES, decision_rule
 from mjcrowd.policies.shipped import CHECKPOINT_DIR, MANIFEST
 from mjcrowd.policies.value_networks import VALUE_FORMAT, load_value_model
 
@@ -27,12 +31,30 @@ RUN_RECORDS = Path("docs") / "runs"
 RECORD_FILES = ("config.json", "train.csv", "validation.csv", "learning_curve.png")
 
 
-def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool = False) -> dict:
+def _deploy_fields(model, value_based: bool, rule: str | None, turn_cost: float | None) -> dict:
+    """The manifest's deploy_rule (and deploy_turn_cost) for a checkpoint; none for SARL and RGL."""
+    variant = model.config.variant
+    if value_based:
+        if rule is not None or turn_cost is not None:
+            raise ValueError(f"{variant} takes no decision rule or turn cost: its planner takes the argmax")
+        return {}
+    chosen = decision_rule(model.config.uses_selection, rule, turn_cost, what=f"this {variant} checkpoint")
+    fields = {"deploy_rule": chosen.name}
+    if chosen.turn_cost is not None:
+        fields["deploy_turn_cost"] = chosen.turn_cost
+    return fields
+
+
+def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool = False,
+         deploy_rule: str | None = None, turn_cost: float | None = None) -> dict:
+    """``deploy_rule`` (``turn_cost``): how the SACGNN family's checkpoint
+    decides when deployed; default: the variant's rule."""
     run_dir = Path(run_dir)
     best = run_dir / "best.pt"
     # Refuses a corrupt or mismatched file. SARL/RGL runs (training.value_train) have their own format.
     value_based = checkpoint_format(best) == VALUE_FORMAT
     model, payload = load_value_model(best) if value_based else load_model(best)
+    deploy = _deploy_fields(model, value_based, deploy_rule, turn_cost)
     config = json.loads((run_dir / "config.json").read_text())
     latest = load_checkpoint(run_dir / "latest.pt", expected_format=VALUE_FORMAT if value_based else FORMAT)
     latest = latest["training"]["state"]
@@ -53,6 +75,9 @@ def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool =
         "variant": model.config.variant,
         "humans": model.config.n_humans,
         "world": world,
+        # It deploys where it was trained (tuned).
+        "deploy_rung": world,
+        **deploy,
         "seed": config["seed"],
         "init_from": config.get("init_from") or None,
         # A fine-tuning run skips imitation; its RL episodes are the fine-tuning ones.
@@ -87,9 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--records", default=str(RUN_RECORDS),
                         help="folder for the run's record, relative to the current directory (default: %(default)s)")
     parser.add_argument("--replace", action="store_true", help="replace a shipped checkpoint of the same name")
+    parser.add_argument("--deploy-rule", default=None, choices=DECISION_RULES,
+                        help="SACGNN family: the decision rule it deploys with (default: the variant's, selection "
+                             "for SH-SACGNN, mean for the others)")
+    parser.add_argument("--turn-cost", type=float, default=None,
+                        help="with --deploy-rule turn-aware: score per radian of turn (default: "
+                             "mjcrowd.policies.decision_rules.DEFAULT_TURN_COST)")
     args = parser.parse_args(argv)
     try:
-        entry = ship(args.run_dir, args.records, args.replace)
+        entry = ship(args.run_dir, args.records, args.replace, args.deploy_rule, args.turn_cost)
     except (OSError, ValueError) as error:  # CheckpointError is a ValueError
         print(f"training.ship: error: {error}", file=sys.stderr)
         return 2

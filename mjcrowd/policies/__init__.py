@@ -1,7 +1,9 @@
 """Policies by name. ``make_policy("orca", safety_space=0.15)``,
 ``make_policy("sh-sacgnn", n_humans=5)`` (the shipped checkpoint) or
 ``make_policy("sh-sacgnn", checkpoint="runs/x/best.pt")``; ``make_policy("sarl", n_humans=5)``
-and ``make_policy("rgl", n_humans=10)`` for CrowdNav's value-based planners."""
+and ``make_policy("rgl", n_humans=10)`` for CrowdNav's value-based planners. The SACGNN
+family takes ``rule`` and ``turn_cost`` (``mjcrowd.policies.decision_rules``); a shipped
+checkpoint's default is its manifest entry's ``deploy_rule``."""
 
 from __future__ import annotations
 
@@ -18,26 +20,35 @@ TRAINED = SACGNN_FAMILY + VALUE_BASED
 
 def _trained_policy(variant: str):
     def build(checkpoint=None, n_humans: int = 5, deterministic: bool | None = None, trained_world: str = "holonomic",
-              numerics: str = NUMERICS_DEFAULT):
+              numerics: str = NUMERICS_DEFAULT, rule: str | None = None, turn_cost: float | None = None):
         from mjcrowd.policies.sacgnn import SacgnnPolicy
-        from mjcrowd.policies.shipped import shipped_checkpoint
+        from mjcrowd.policies.shipped import CHECKPOINT_DIR, shipped_entry
 
-        path = checkpoint or shipped_checkpoint(variant, n_humans, trained_world)
-        # SH-SACGNN decides by sampling m actions and selecting; the ablations
-        # are evaluated with their mean action.
-        if deterministic is None:
-            deterministic = variant != "sh-sacgnn"
-        return SacgnnPolicy(path, deterministic=deterministic, expected_variant=variant, numerics=numerics)
+        if checkpoint is None:
+            # A shipped checkpoint decides by its manifest entry's deploy rule
+            # unless told; a file given by path by its variant's default.
+            entry = shipped_entry(variant, n_humans, trained_world)
+            checkpoint = CHECKPOINT_DIR / entry["file"]
+            if rule is None and deterministic is None:
+                rule = entry.get("deploy_rule")
+            if turn_cost is None and rule == entry.get("deploy_rule"):
+                turn_cost = entry.get("deploy_turn_cost")
+        return SacgnnPolicy(checkpoint, rule=rule, turn_cost=turn_cost, deterministic=deterministic,
+                            expected_variant=variant, numerics=numerics)
 
     return build
 
 
 def _value_policy(variant: str):
     def build(checkpoint=None, n_humans: int = 5, deterministic: bool | None = None, trained_world: str = "holonomic",
-              numerics: str = NUMERICS_DEFAULT, depth: int | None = None, width: int | None = None):
+              numerics: str = NUMERICS_DEFAULT, depth: int | None = None, width: int | None = None,
+              rule: str | None = None, turn_cost: float | None = None):
         from mjcrowd.policies.shipped import shipped_checkpoint
         from mjcrowd.policies.value_policy import ValuePolicy
 
+        if rule is not None or turn_cost is not None:
+            raise ValueError(f"{variant} takes no decision rule or turn cost: its planner takes the action of "
+                             f"highest value (rules are for {', '.join(SACGNN_FAMILY)})")
         # ``deterministic`` is accepted for the CLI's sake: the planner's argmax always is.
         path = checkpoint or shipped_checkpoint(variant, n_humans, trained_world)
         return ValuePolicy(path, expected_variant=variant, depth=depth, width=width, numerics=numerics)
