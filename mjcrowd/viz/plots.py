@@ -473,8 +473,10 @@ def make_figures(env, policies: Mapping[str, Policy], seed: int, out_dir, *, cas
                 future=trajectory[k + 1:k + 6], title=f"{name}: attention at t = {state.time:.2f} s")
         if "samples" in decision and "scores" in decision:
             scores = np.asarray(decision["scores"]).reshape(-1)
+            # The turn-aware rule chose by its penalised scores; the others by the scores shown.
+            chose_by = np.asarray(decision.get("turn_aware_scores", scores)).reshape(-1)
             paths[f"samples_{slug}"] = plot_sampled_points(
-                state.robot_position, decision["samples"], scores, int(np.argmax(scores)),
+                state.robot_position, decision["samples"], scores, int(np.argmax(chose_by)),
                 out_dir / f"samples_{slug}.png", state=state, goal=goal, reach=reach,
                 title=f"{name}: sampled next points at t = {state.time:.2f} s")
     paths["trajectories"] = plot_trajectory_panels(panels, out_dir / "trajectories.png", goal=goal,
