@@ -8,7 +8,8 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune video clean
+.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 \
+	video clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies (and Ray, for sweeps)"
@@ -19,6 +20,7 @@ help:
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
+	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN on a ladder rung (SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -117,6 +119,22 @@ FROM ?= runs/sh-sacgnn_h5_seed0/latest.pt
 finetune: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --world mujoco --init-from $(FROM) \
 		--rl-episodes 1500 --learning-starts 4000 --lr 1e-4 --val-interval 250 --log-interval 50 $(ARGS)
+
+# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (no critics:
+# they warm up first on the held actor). Resumable: ARGS=--resume. SEED=1 etc.
+#   make finetune-mujoco-h10   SH-SACGNN, 10 humans, `mujoco` rung, from sh-sacgnn_h10.pt
+#   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt
+#                              (it validated better there than the holonomic runs)
+SEED ?= 0
+RUNG_RECIPE := --critic-warmup 12000 --learning-starts 4000 --lr 1e-4 --updates-per-step 0.5 \
+	--rl-episodes 1000 --val-interval 250 --log-interval 50 --threads 1 --seed $(SEED)
+finetune-mujoco-h10: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung mujoco \
+		--init-from training/checkpoints/sh-sacgnn_h10.pt $(RUNG_RECIPE) $(ARGS)
+
+finetune-real-h5: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real \
+		--init-from training/checkpoints/sh-sacgnn_h5_mujoco.pt $(RUNG_RECIPE) $(ARGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache

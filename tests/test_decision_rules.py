@@ -31,12 +31,7 @@ TINY_NETWORK = dict(n_humans=5, subgraph_hidden=8, attention_dim=16, actor_hidde
                     selection_hidden=(16,))
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def write_checkpoint(path, variant: str = "sh-sacgnn"):

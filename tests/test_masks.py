@@ -18,12 +18,7 @@ from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _observation(seed: int = 1000, steps: int = 6, n_humans: int = 5) -> dict:

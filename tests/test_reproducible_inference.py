@@ -19,13 +19,7 @@ from mjcrowd.policies.shipped import shipped_checkpoint
 GRID = PRESETS["portable"].action_grid
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    # Batch-1 decisions: a second OpenMP thread only waits, slowly on a busy machine.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _observations(n: int = 12, seed: int = 1000) -> list[dict]:

@@ -25,12 +25,7 @@ from mjcrowd.policies.value_policy import ValuePolicy, q_values
 DT = 0.25
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_torch_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def observation(robot_p=(0.0, -4.0), robot_v=(0.0, 0.5), humans_p=((0.3, -2.5), (-1.0, 0.0), (2.0, 1.0)),

@@ -148,11 +148,7 @@ class SacAgent:
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
         losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
         if m.selection is not None:
-            selection_loss = F.mse_loss(m.selection(state, b["action"]), selection_target)
-            self.selection_optim.zero_grad(set_to_none=True)
-            selection_loss.backward()
-            self.selection_optim.step()
-            losses["selection"] = selection_loss.item()
+            losses["selection"] = self._selection_step(state, b["action"], selection_target)
         self._polyak()
         return losses
 
@@ -214,13 +210,17 @@ class SacAgent:
         losses = {"critic": critic_loss.item(), "actor": actor_loss.item(), "q": q1.mean().item(),
                   "entropy": -log_prob.mean().item()}
         if m.selection is not None:
-            selection_loss = F.mse_loss(m.selection(features, b["action"]), selection_target)
-            self.selection_optim.zero_grad(set_to_none=True)
-            selection_loss.backward()
-            self.selection_optim.step()
-            losses["selection"] = selection_loss.item()
+            losses["selection"] = self._selection_step(features, b["action"], selection_target)
         self._polyak()
         return losses
+
+    def _selection_step(self, features, action, target) -> float:
+        """One step of the selection network on its TD target (features detached); returns the loss."""
+        selection_loss = F.mse_loss(self.model.selection(features, action), target)
+        self.selection_optim.zero_grad(set_to_none=True)
+        selection_loss.backward()
+        self.selection_optim.step()
+        return selection_loss.item()
 
     @torch.no_grad()
     def _polyak(self) -> None:
