@@ -412,12 +412,19 @@ def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
     assert all(not torch.equal(weights[k], v) for k, v in fresh_critics.items())
     assert any(not torch.equal(weights[k], v) for k, v in loaded.items() if k.startswith("selection."))
 
-    # After the warm-up, updates reach the actor.
-    after = Trainer(dataclasses.replace(config, resume=True, rl_episodes=8, critic_warmup=trainer.state["updates"]))
+    # After the warm-up, updates reach the actor (at its own rate); a frozen encoder stays the checkpoint's.
+    after = Trainer(dataclasses.replace(config, resume=True, rl_episodes=8, critic_warmup=trainer.state["updates"],
+                                        freeze_encoder=True, actor_lr=3e-5))
     after.prepare()
+    assert [g["lr"] for g in after.agent.actor_optim.param_groups] == [3e-5]
+    assert all(g["lr"] == config.lr for g in after.agent.critic_optim.param_groups)
     after.reinforcement()
-    actor = {k: v for k, v in after.agent.model.state_dict().items() if k.startswith("actor.")}
-    assert any(not torch.equal(v, policy[k]) for k, v in actor.items())
+    weights = after.agent.model.state_dict()
+    assert any(not torch.equal(weights[k], policy[k]) for k in policy if k.startswith("actor."))
+    for name in (k for k in policy if k.startswith("encoder.")):
+        torch.testing.assert_close(weights[name], policy[name])
+    with pytest.raises(ValueError, match="freeze_encoder"):
+        TrainConfig(freeze_encoder=True)
 
 
 def test_validation_curves_of_several_runs(tmp_path):

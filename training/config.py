@@ -45,6 +45,11 @@ class TrainConfig:
     critic_warmup: int = 0
     """Updates that train the value networks alone (critics and selection; encoder and actor held) before full
     SAC updates: fresh critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
+    freeze_encoder: bool = False
+    """Fine-tuning: the encoder takes no step (only the critic, actor and selection heads learn), so the features
+    the loaded actor reads stay as they were. Needs ``init_from``."""
+    actor_lr: float | None = None
+    """The actor's learning rate (default: ``lr``)."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
@@ -103,6 +108,10 @@ class TrainConfig:
             at_least(name, getattr(self, name), 0)
         for name in ("il_lr", "lr", "updates_per_step"):
             positive(name, getattr(self, name))
+        if self.actor_lr is not None:
+            positive("actor_lr", self.actor_lr)
+        require(not self.freeze_encoder or self.init_from,
+                "freeze_encoder is for fine-tuning (init_from): imitation and SAC from scratch train the encoder")
         non_negative("alpha", self.alpha)
         positive("gamma", self.gamma)
         require(self.gamma <= 1, f"gamma must be in (0, 1], got {self.gamma}")

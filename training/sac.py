@@ -252,10 +252,17 @@ class SacAgent:
         optimizer.step()
         return losses
 
-    def set_lr(self, lr: float) -> None:
+    def set_lr(self, lr: float, actor_lr: float | None = None) -> None:
+        """Every optimiser's rate; ``actor_lr`` (when given) the actor's."""
         for optim in filter(None, (self.critic_optim, self.actor_optim, self.selection_optim)):
             for group in optim.param_groups:
-                group["lr"] = lr
+                group["lr"] = actor_lr if optim is self.actor_optim and actor_lr is not None else lr
+
+    def freeze_encoder(self) -> None:
+        """The encoder takes no step: the critic loss no longer reaches it, so
+        the features the actor was trained on stay as they are (fine-tuning
+        with fresh critics, whose early errors would otherwise move them)."""
+        self.model.encoder.requires_grad_(False)
 
     def sync_target(self) -> None:
         self.target.load_state_dict(self.model.state_dict())

@@ -67,6 +67,9 @@ class Trainer(TrainingRun):
         # (which the SAC updates draw from as well).
         torch.manual_seed(config.seed)
         self.agent = SacAgent(self.network_config, config.lr, config.alpha, config.gamma, config.tau, self.device)
+        self.agent.set_lr(config.lr, config.actor_lr)
+        if config.freeze_encoder:
+            self.agent.freeze_encoder()
         self.rng = np.random.default_rng(config.seed)
         self.generator = torch.Generator().manual_seed(config.seed)
         agents_shape = (config.n_humans + 1, self.network_config.history_len, 7)
@@ -122,7 +125,7 @@ class Trainer(TrainingRun):
             self.agent.load_state_dict(payload["training"]["agent"])
         else:
             self._start_from_deploy_checkpoint(path, payload)
-        self.agent.set_lr(self.config.lr)  # the loaded optimiser state carries the old run's rate
+        self.agent.set_lr(self.config.lr, self.config.actor_lr)  # the loaded optimiser state carries the old rates
         self.state["stage"] = "rl"
         val = self.validate()
         self.state["best_success"] = val["success"]
@@ -147,6 +150,7 @@ class Trainer(TrainingRun):
     def _resume(self, latest: Path) -> None:
         saved = self._training_payload(latest)
         self.agent.load_state_dict(saved["agent"])
+        self.agent.set_lr(self.config.lr, self.config.actor_lr)  # the config's rates (the same, unless changed)
         self.state = dict(saved["state"])
         self.rng.bit_generator.state = saved["numpy_rng"]
         # Generator states are CPU byte tensors, wherever map_location put the rest.
