@@ -120,17 +120,20 @@ finetune: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --world mujoco --init-from $(FROM) \
 		--rl-episodes 1500 --learning-starts 4000 --lr 1e-4 --val-interval 250 --log-interval 50 $(ARGS)
 
-# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (no critics:
-# they warm up first on the held actor). Resumable: ARGS=--resume. SEED=1 etc.
-#   make finetune-mujoco-h10   SH-SACGNN, 10 humans, `mujoco` rung, from sh-sacgnn_h10.pt
+# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (it has no
+# critics: they start fresh and learn alone first, on the held actor; the
+# encoder stays frozen throughout). Resumable: ARGS=--resume. SEED=1 etc.
+#   make finetune-mujoco-h10   SH-SACGNN (VARIANT=sacgnn: SACGNN), 10 humans, `mujoco` rung,
+#                              from <variant>_h10.pt
 #   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt
 #                              (it validated better there than the holonomic runs)
 SEED ?= 0
-RUNG_RECIPE := --critic-warmup 12000 --learning-starts 4000 --lr 1e-4 --updates-per-step 0.5 \
-	--rl-episodes 1000 --val-interval 250 --log-interval 50 --threads 1 --seed $(SEED)
+VARIANT ?= sh-sacgnn
+RUNG_RECIPE := --freeze-encoder --critic-warmup 4000 --learning-starts 4000 --lr 1e-4 --actor-lr 5e-5 \
+	--updates-per-step 0.5 --rl-episodes 800 --val-interval 200 --log-interval 50 --threads 1 --seed $(SEED)
 finetune-mujoco-h10: install
-	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung mujoco \
-		--init-from training/checkpoints/sh-sacgnn_h10.pt $(RUNG_RECIPE) $(ARGS)
+	$(PY) -m training.train --variant $(VARIANT) --n-humans 10 --rung mujoco \
+		--init-from training/checkpoints/$(VARIANT)_h10.pt $(RUNG_RECIPE) $(ARGS)
 
 finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real \
