@@ -163,16 +163,37 @@ def _policy_kwargs(args) -> dict:
             kwargs["trained_world"] = args.trained_world
         if args.deterministic:
             kwargs["deterministic"] = True
-        # Only when given: the kwargs identify a run (spec.json), and runs from
-        # before these flags must stay the same runs.
-        if args.rule is not None:
-            kwargs["rule"] = args.rule
-        if args.turn_cost is not None:
-            kwargs["turn_cost"] = args.turn_cost
+        # The kwargs identify a run (spec.json): a rule is recorded when given, or
+        # when a shipped checkpoint deploys by another rule than its variant's
+        # default, so a run of the default rule stays the run it was.
+        rule, turn_cost = args.rule, args.turn_cost
+        if rule is None and not args.deterministic:
+            rule, turn_cost = _deploy_rule_if_not_default(args, turn_cost)
+        if rule is not None:
+            kwargs["rule"] = rule
+        if turn_cost is not None:
+            kwargs["turn_cost"] = turn_cost
         # Always recorded: runs with other numerics are other runs (run_dir refuses to mix them).
         kwargs["numerics"] = args.numerics
         return kwargs
     return {}
+
+
+def _deploy_rule_if_not_default(args, turn_cost):
+    """(rule, turn cost) of the shipped checkpoint's manifest entry where its
+    deploy rule is not the variant's default; (None, turn_cost) otherwise."""
+    from mjcrowd.policies import SACGNN_FAMILY
+    from mjcrowd.policies.decision_rules import default_rule
+    from mjcrowd.policies.networks import NetworkConfig
+    from mjcrowd.policies.shipped import shipped_entry
+
+    if args.policy not in SACGNN_FAMILY or args.checkpoint is not None:
+        return None, turn_cost
+    entry = shipped_entry(args.policy, args.humans, args.trained_world)
+    rule = entry.get("deploy_rule")
+    if rule is None or rule == default_rule(NetworkConfig(variant=args.policy).uses_selection):
+        return None, turn_cost
+    return rule, turn_cost if turn_cost is not None else entry.get("deploy_turn_cost")
 
 
 # The flags that say where to run; with none of them, eval runs a shipped

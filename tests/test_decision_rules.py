@@ -164,7 +164,26 @@ def test_shipped_checkpoints_decide_by_their_manifest_deploy_rule():
         assert ("deploy_turn_cost" in entry) == (entry["deploy_rule"] == "turn-aware")
         policy = make_policy(entry["variant"], n_humans=entry["humans"], trained_world=entry["world"])
         assert (policy.rule, policy.turn_cost) == (entry["deploy_rule"], entry.get("deploy_turn_cost"))
-    assert {e["deploy_rule"] for e in entries if e["variant"] == "sh-sacgnn"} == {"selection"}
+
+
+def test_a_run_records_a_deploy_rule_that_is_not_the_variants_default():
+    """Output directories are keyed by the policy kwargs: a shipped checkpoint
+    that deploys by another rule than its variant's default is another run."""
+    from mjcrowd.cli import _policy_kwargs, build_parser
+    from mjcrowd.policies.decision_rules import default_rule
+
+    for entry in shipped.manifest():
+        if entry["variant"] not in SACGNN_FAMILY:
+            continue
+        args = build_parser().parse_args(["eval", "--policy", entry["variant"], "--humans", str(entry["humans"]),
+                                          "--trained-world", entry["world"]])
+        kwargs = _policy_kwargs(args)
+        is_default = entry["deploy_rule"] == default_rule(entry["variant"] == "sh-sacgnn")
+        assert kwargs.get("rule") == (None if is_default else entry["deploy_rule"]), entry["file"]
+        told = _policy_kwargs(build_parser().parse_args(["eval", "--policy", entry["variant"], "--humans",
+                                                         str(entry["humans"]), "--trained-world", entry["world"],
+                                                         "--deterministic"]))
+        assert "rule" not in told and told["deterministic"]
 
 
 def _fake_manifest(monkeypatch, folder, entries) -> None:
