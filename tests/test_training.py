@@ -399,10 +399,14 @@ def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
     loaded = load_model(small)[0].state_dict()
     policy = {k: v for k, v in loaded.items() if k.startswith(("encoder.", "actor."))}
     config = TrainConfig(out=str(tmp_path / "tuned"), world="mujoco", init_from=str(small), critic_warmup=10_000,
-                         learning_starts=40, **{**TINY, "n_humans": 2, "rl_episodes": 4, "val_interval": 4})
+                         learning_starts=40, value_pretrain_episodes=2, value_pretrain_epochs=2, **{**TINY, "n_humans": 2, "rl_episodes": 4, "val_interval": 4})
     trainer = Trainer(config)
     fresh_critics = {k: v.clone() for k, v in trainer.agent.model.state_dict().items() if k.startswith("critic.")}
     trainer.prepare()
+    # The loaded policy's episodes seeded the buffer; their returns fitted the value networks.
+    pretrained = _rows(tmp_path / "tuned" / "train.csv")[0]
+    assert pretrained["stage"] == "value_pretrain" and int(pretrained["env_steps"]) == trainer.replay.size > 0
+    assert float(pretrained["il_value"]) >= 0 and "il_nll" not in pretrained
     trainer.reinforcement()
     assert 0 < trainer.state["updates"] < config.critic_warmup
     weights = trainer.agent.model.state_dict()

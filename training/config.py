@@ -42,6 +42,12 @@ class TrainConfig:
     """A checkpoint to start SAC from; skips imitation. Used to fine-tune. A run's latest.pt brings its critics
     and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs ``critic_warmup``.
     With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
+    value_pretrain_episodes: int = 0
+    """Fine-tuning from a checkpoint without critics: episodes of the loaded policy (acting as in training, on the
+    training rung) whose discounted returns the fresh critics and the selection network regress on first, as the
+    imitation stage does with ORCA's; they also seed the replay buffer. TD alone fits fresh critics too slowly."""
+    value_pretrain_epochs: int = 10
+    """Passes of that regression over the episodes."""
     critic_warmup: int = 0
     """Updates that train the value networks alone (critics and selection; encoder and actor held) before full
     SAC updates: fresh critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
@@ -104,7 +110,8 @@ class TrainConfig:
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):
             at_least(name, getattr(self, name), 1)
-        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts", "critic_warmup"):
+        for name in ("il_episodes", "il_epochs", "rl_episodes", "seed", "learning_starts", "critic_warmup",
+                     "value_pretrain_episodes", "value_pretrain_epochs"):
             at_least(name, getattr(self, name), 0)
         for name in ("il_lr", "lr", "updates_per_step"):
             positive(name, getattr(self, name))

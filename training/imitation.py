@@ -14,12 +14,14 @@ from mjcrowd.policies.features import inputs_and_mask
 
 
 def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
-                           gamma: float, rng: np.random.Generator, progress: bool = True):
-    """ORCA episodes as transitions plus each step's discounted return.
+                           gamma: float, rng: np.random.Generator, progress: bool = True, demonstrator=None):
+    """ORCA episodes (or ``demonstrator``'s: anything with ``act(observation)``)
+    as transitions plus each step's discounted return.
 
     Returns (transitions dict of arrays, returns array, outcome counts)."""
     env = CrowdNavEnv(**env_kwargs)
-    demonstrator = make_policy("orca", safety_space=safety_space, dt=env.config.dt)
+    if demonstrator is None:
+        demonstrator = make_policy("orca", safety_space=safety_space, dt=env.config.dt)
     chunks, returns = [], []
     outcomes = dict.fromkeys(OUTCOMES, 0)
     for _ in tqdm(range(n_episodes), desc="demonstrations", unit="ep", disable=not progress):
@@ -54,9 +56,13 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
 
 
 def pretrain(agent, transitions: dict, returns: np.ndarray, epochs: int, lr: float, batch_size: int,
-             rng: np.random.Generator, progress: bool = True) -> list[dict]:
-    """Supervised initialisation of every network on the demonstrations."""
-    params = [p for p in agent.model.parameters() if p.requires_grad]
+             rng: np.random.Generator, progress: bool = True, values_only: bool = False) -> list[dict]:
+    """Supervised initialisation of every network on the demonstrations;
+    ``values_only``: of the critics and the selection network alone (their
+    returns regressed, the actor and the encoder untouched)."""
+    m = agent.model
+    heads = [m.critic, *([m.selection] if m.selection is not None else [])]
+    params = [p for module in (heads if values_only else [m]) for p in module.parameters() if p.requires_grad]
     optimizer = torch.optim.Adam(params, lr=lr)
     n = len(returns)
     history = []
@@ -68,7 +74,7 @@ def pretrain(agent, transitions: dict, returns: np.ndarray, epochs: int, lr: flo
             index = order[start:start + batch_size]
             batch = {k: v[index] for k, v in transitions.items()}
             target = torch.as_tensor(returns[index], device=agent.device)
-            for k, v in agent.imitation_update(batch, target, optimizer).items():
+            for k, v in agent.imitation_update(batch, target, optimizer, fit_actor=not values_only).items():
                 sums[k] = sums.get(k, 0.0) + v
             batches += 1
         history.append({"epoch": epoch, **{k: v / max(batches, 1) for k, v in sums.items()}})

@@ -227,22 +227,26 @@ class SacAgent:
         torch._foreach_mul_(self._targets, 1.0 - self.tau)
         torch._foreach_add_(self._targets, self._online, alpha=self.tau)
 
-    def imitation_update(self, batch: dict, returns: torch.Tensor, optimizer) -> dict[str, float]:
+    def imitation_update(self, batch: dict, returns: torch.Tensor, optimizer, fit_actor: bool = True) -> dict[str, float]:
         """Supervised warm start on demonstrations: the actor's Gaussian fits
         the demonstrated (pre-tanh) action by likelihood; the critics and the
         selection network regress the demonstration's discounted return. The
-        encoder learns from all of them."""
+        encoder learns from all of them. ``fit_actor=False``: the returns only
+        (fresh critics of a fine-tune, on the loaded policy's own episodes)."""
         b = self.tensors(batch)
         m = self.model
         state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
-        mean, log_std = m.actor.distribution(state)
-        bound = m.config.action_bound
-        target = torch.atanh((b["action"] / bound).clamp(-0.999, 0.999))
-        nll = (0.5 * ((target - mean) / log_std.exp()).pow(2) + log_std).sum(-1).mean()
         q1, q2 = m.critic(state, b["action"])
         value_loss = F.mse_loss(q1, returns) + F.mse_loss(q2, returns)
-        loss = nll + value_loss
-        losses = {"il_nll": nll.item(), "il_value": value_loss.item()}
+        loss = value_loss
+        losses = {"il_value": value_loss.item()}
+        if fit_actor:
+            mean, log_std = m.actor.distribution(state)
+            bound = m.config.action_bound
+            target = torch.atanh((b["action"] / bound).clamp(-0.999, 0.999))
+            nll = (0.5 * ((target - mean) / log_std.exp()).pow(2) + log_std).sum(-1).mean()
+            loss = loss + nll
+            losses["il_nll"] = nll.item()
         if m.selection is not None:
             selection_loss = F.mse_loss(m.selection(state, b["action"]), returns)
             loss = loss + selection_loss

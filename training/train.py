@@ -33,6 +33,7 @@ from tqdm import tqdm
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.config import HISTORY_LEN, SPLIT_SEED_START
 from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, network_config_to_dict, save_checkpoint
+from mjcrowd.policies.features import inputs_and_mask
 from mjcrowd.policies.networks import NetworkConfig
 from training.collector import VecCollector, outcome_rates
 from training.config import TrainConfig, parse_args
@@ -146,6 +147,31 @@ class Trainer(TrainingRun):
             raise CheckpointError(f"{path} lacks {len(missing)} policy weights (e.g. {missing[0]})")
         self.agent.model.load_state_dict({**fresh, **payload["model"]})
         self.agent.sync_target()
+        if self.config.value_pretrain_episodes:
+            self._pretrain_values()
+
+    def _pretrain_values(self) -> None:
+        """The loaded policy's own episodes on this rung, acting as in training;
+        the critics and the selection network regress their discounted returns."""
+        c = self.config
+        t0 = time.time()
+        demonstrator = _SingleObservation(self._act(False, self.generator), self.network_config.history_len,
+                                          self.replay.masked)
+        demos, returns, outcomes = collect_demonstrations(
+            self.env_kwargs, c.value_pretrain_episodes, 0.0, self.network_config.history_len, c.gamma, self.rng,
+            demonstrator=demonstrator)
+        collect_s = time.time() - t0
+        for start in range(0, len(returns), 4096):
+            self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
+        self.state["env_steps"] += len(returns)
+        history = pretrain(self.agent, demos, returns, c.value_pretrain_epochs, c.lr, c.batch_size, self.rng,
+                           values_only=True)
+        self.train_log.write({"stage": "value_pretrain", "episodes": 0, "env_steps": len(returns), "updates": 0,
+                              "wall_time": round(self._wall(), 1), "demo_collect_s": round(collect_s, 1),
+                              **{f"demo_{k}": v / c.value_pretrain_episodes for k, v in outcomes.items()},
+                              **{k: v for k, v in history[-1].items() if k != "epoch"}})
+        print(f"value pre-training: {len(returns)} steps of the loaded policy ({outcomes}), "
+              f"loss {history[0]['il_value']:.3f} -> {history[-1]['il_value']:.3f}", file=sys.stderr)
 
     def _resume(self, latest: Path) -> None:
         saved = self._training_payload(latest)
@@ -321,6 +347,18 @@ class Trainer(TrainingRun):
         self.train_log.write(row)
         charts = {"return", *rates}
         self.write_row_scalars(row, charts)
+
+
+class _SingleObservation:
+    """A batched ``act(observations, agents, hidden, mask)`` as a policy of one
+    observation (what ``collect_demonstrations`` steps)."""
+
+    def __init__(self, act, history_len: int, masked: bool) -> None:
+        self._act, self._history_len, self._masked = act, history_len, masked
+
+    def act(self, observation):
+        agents, hidden, mask = inputs_and_mask([observation], self._history_len, self._masked)
+        return self._act([observation], agents, hidden, mask)[0]
 
 
 def main(argv: list[str] | None = None) -> int:
