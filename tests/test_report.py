@@ -56,6 +56,9 @@ def test_report_gathers_every_gap_run_into_the_paper_tables(gap_dir):
 def test_report_labels_and_errors(gap_dir, tmp_path, capsys):
     assert [r["label"] for r in load_gap_runs(gap_dir)] == ["ORCA", "straight to goal", "ORCA"]
     assert policy_label("sh-sacgnn", {"trained_world": "mujoco"}) == "SH-SACGNN (fine-tuned in MuJoCo)"
+    assert policy_label("sh-sacgnn", {"trained_world": "mujoco", "rule": "mean"}) == \
+        "SH-SACGNN (fine-tuned in MuJoCo) [mean action]"
+    assert policy_label("sh-sacgnn", {"deterministic": True}) == "SH-SACGNN [mean action]"
     assert main(["report", "--dir", str(tmp_path)]) == 2
     assert "no gap.json" in capsys.readouterr().err
 

@@ -40,6 +40,10 @@ _ORDER = ("orca", "straight", "sarl", "rgl", "sacgnn", "h-sacgnn", "sh-sacgnn")
 FAMILY = ("sacgnn", "h-sacgnn", "sh-sacgnn")
 
 
+# How a decision rule reads in a row label (mjcrowd.policies.decision_rules).
+RULE_NAMES = {"mean": "mean action", "selection": "samples + selection", "turn-aware": "turn-aware selection"}
+
+
 def policy_label(policy: str, policy_kwargs: dict) -> str:
     label = DISPLAY_NAMES.get(policy, policy)
     if policy_kwargs.get("trained_world", "holonomic") != "holonomic":
@@ -48,6 +52,10 @@ def policy_label(policy: str, policy_kwargs: dict) -> str:
         label += f" (fine-tuned in {WORLD_NAMES[world]})" if world in WORLD_NAMES else f" (trained on {world})"
     if policy_kwargs.get("checkpoint"):
         label += f" ({Path(policy_kwargs['checkpoint']).name})"
+    # A rule is in the kwargs when it is not the variant's default (or was asked for).
+    rule = "mean" if policy_kwargs.get("deterministic") else policy_kwargs.get("rule")
+    if rule is not None:
+        label += f" [{RULE_NAMES.get(rule, rule)}]"
     return label
 
 
