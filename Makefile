@@ -20,7 +20,7 @@ help:
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
-	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN on a ladder rung (SEED=0)"
+	@echo "make finetune-mujoco-h10 / finetune-real-h5  tune a shipped SH-SACGNN's value networks on a ladder rung (SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -120,23 +120,24 @@ finetune: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --world mujoco --init-from $(FROM) \
 		--rl-episodes 1500 --learning-starts 4000 --lr 1e-4 --val-interval 250 --log-interval 50 $(ARGS)
 
-# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (it has no
-# critics: they start fresh and learn alone first, on the held actor; the
-# encoder stays frozen throughout). Resumable: ARGS=--resume. SEED=1 etc.
-#   make finetune-mujoco-h10   SH-SACGNN (VARIANT=sacgnn: SACGNN), 10 humans, `mujoco` rung,
-#                              from <variant>_h10.pt
+# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (no critics).
+# The value networks alone learn on the rung: fresh critics and the selection
+# network first regress the loaded policy's own returns (150 episodes), then
+# follow TD; the encoder and the actor stay as shipped, so the policy improves
+# through the selection among its m samples (full SAC updates collapsed: README).
+# Resumable: ARGS=--resume. SEED=1 etc.
+#   make finetune-mujoco-h10   SH-SACGNN, 10 humans, `mujoco` rung, from sh-sacgnn_h10.pt
 #   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt
 #                              (it validated better there than the holonomic runs)
 SEED ?= 0
-VARIANT ?= sh-sacgnn
-RUNG_RECIPE := --freeze-encoder --critic-warmup 4000 --learning-starts 4000 --lr 1e-4 --actor-lr 5e-5 \
-	--updates-per-step 0.5 --rl-episodes 800 --val-interval 200 --log-interval 50 --threads 1 --seed $(SEED)
+RUNG_RECIPE := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --values-only --lr 1e-4 \
+	--updates-per-step 0.5 --val-interval 150 --log-interval 50 --threads 1 --seed $(SEED)
 finetune-mujoco-h10: install
-	$(PY) -m training.train --variant $(VARIANT) --n-humans 10 --rung mujoco \
-		--init-from training/checkpoints/$(VARIANT)_h10.pt $(RUNG_RECIPE) $(ARGS)
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung mujoco --rl-episodes 600 \
+		--init-from training/checkpoints/sh-sacgnn_h10.pt $(RUNG_RECIPE) $(ARGS)
 
 finetune-real-h5: install
-	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real \
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \
 		--init-from training/checkpoints/sh-sacgnn_h5_mujoco.pt $(RUNG_RECIPE) $(ARGS)
 
 clean:

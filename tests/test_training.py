@@ -429,6 +429,17 @@ def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
         torch.testing.assert_close(weights[name], policy[name])
     with pytest.raises(ValueError, match="freeze_encoder"):
         TrainConfig(freeze_encoder=True)
+    with pytest.raises(ValueError, match="values_only"):
+        TrainConfig(values_only=True, variant="sacgnn")
+
+    # values_only: past any warm-up, the updates still reach the value networks alone.
+    held = Trainer(dataclasses.replace(config, resume=True, rl_episodes=12, critic_warmup=0, values_only=True))
+    held.prepare()
+    actor_before = {k: v.clone() for k, v in held.agent.model.state_dict().items() if k.startswith("actor.")}
+    updates_before = held.state["updates"]
+    held.reinforcement()
+    assert held.state["updates"] > updates_before
+    assert all(torch.equal(held.agent.model.state_dict()[k], v) for k, v in actor_before.items())
 
 
 def test_validation_curves_of_several_runs(tmp_path):

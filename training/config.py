@@ -48,6 +48,9 @@ class TrainConfig:
     imitation stage does with ORCA's; they also seed the replay buffer. TD alone fits fresh critics too slowly."""
     value_pretrain_epochs: int = 10
     """Passes of that regression over the episodes."""
+    values_only: bool = False
+    """Every SAC update reaches the value networks only (critics and selection network; encoder and actor stay as
+    loaded), as the critic warm-up's do: the policy changes through its selection among m samples. SH-SACGNN only."""
     critic_warmup: int = 0
     """Updates that train the value networks alone (critics and selection; encoder and actor held) before full
     SAC updates: fresh critics learn the loaded actor's values first, so its first policy steps follow a fitted Q."""
@@ -115,6 +118,8 @@ class TrainConfig:
             at_least(name, getattr(self, name), 0)
         for name in ("il_lr", "lr", "updates_per_step"):
             positive(name, getattr(self, name))
+        require(not self.values_only or self.variant == "sh-sacgnn",
+                f"values_only improves the policy through the selection network, which {self.variant} has none of")
         if self.actor_lr is not None:
             positive("actor_lr", self.actor_lr)
         require(not self.freeze_encoder or self.init_from,

@@ -318,7 +318,8 @@ class Trainer(TrainingRun):
                 owed += steps * c.updates_per_step
             while owed >= 1.0:
                 batch = self.replay.sample(c.batch_size, self.rng)
-                update = self.agent.update_critics if self.state["updates"] < c.critic_warmup else self.agent.update
+                values_only = c.values_only or self.state["updates"] < c.critic_warmup
+                update = self.agent.update_critics if values_only else self.agent.update
                 for k, v in update(batch).items():
                     losses.setdefault(k, []).append(v)
                 self.state["updates"] += 1
