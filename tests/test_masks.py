@@ -187,6 +187,10 @@ def test_perception_off_plays_todays_episodes_bit_for_bit(world):
     for (name, case_world, trained, seed), expected in REFERENCE.items():
         if case_world != world:
             continue
-        policy = make_policy(name, **({"n_humans": 5, "trained_world": trained} if trained else {}))
+        # The rule these episodes were recorded with (the variant's default; a
+        # manifest's deploy_rule may since have changed it).
+        rule = {"sh-sacgnn": "selection", "h-sacgnn": "mean"}.get(name)
+        kwargs = {"n_humans": 5, "trained_world": trained, "rule": rule} if trained else {}
+        policy = make_policy(name, **kwargs)
         assert _fingerprint(env, policy, seed) == expected, (name, trained, seed)
     env.close()
