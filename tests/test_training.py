@@ -387,6 +387,11 @@ def test_fine_tuning_from_a_checkpoint_without_critics_needs_a_critic_warmup(tmp
     small = tmp_path / "run" / "best.pt"  # no critics: SAC cannot continue as it was
     with pytest.raises(CheckpointError, match="latest.pt.*--critic-warmup"):
         Trainer(TrainConfig(out=str(tmp_path / "tuned"), init_from=str(small), **{**TINY, "n_humans": 2})).prepare()
+    # The Makefile's rung recipes: values only, no warm-up count.
+    tuned = Trainer(TrainConfig(out=str(tmp_path / "values"), init_from=str(small), values_only=True,
+                                **{**TINY, "n_humans": 2}))
+    tuned.prepare()
+    assert tuned.state["stage"] == "rl"
     with pytest.raises(ValueError, match="world"):
         TrainConfig(world="gazebo")
     with pytest.raises(ValueError, match="critic_warmup"):

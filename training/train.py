@@ -135,11 +135,13 @@ class Trainer(TrainingRun):
 
     def _start_from_deploy_checkpoint(self, path: Path, payload: dict) -> None:
         """The encoder, actor and selection network of a checkpoint without
-        critics; the critics keep their fresh weights and learn first
-        (``critic_warmup``), with fresh optimisers."""
-        if self.config.critic_warmup == 0:
+        critics; the critics keep their fresh weights, with fresh optimisers,
+        and need a way to learn before the actor follows them."""
+        c = self.config
+        if not (c.critic_warmup or c.values_only or c.value_pretrain_episodes):
             raise CheckpointError(f"{path} is not a training checkpoint (it has no critics); pass a run's "
-                                  "latest.pt, or --critic-warmup N to start fresh critics on its actor")
+                                  "latest.pt, or start fresh critics on its actor with --critic-warmup N, "
+                                  "--value-pretrain-episodes N or --values-only")
         self._check_network(path, payload)
         fresh = self.agent.model.state_dict()
         missing = [k for k in fresh if k not in payload["model"] and not k.startswith("critic.")]
