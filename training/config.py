@@ -40,7 +40,8 @@ class TrainConfig:
     is drawn from each training case's own seed, so the test cases' draws are never seen."""
     init_from: str = ""
     """A checkpoint to start SAC from; skips imitation. Used to fine-tune. A run's latest.pt brings its critics
-    and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs ``critic_warmup``.
+    and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs a way to fit fresh
+    ones: ``critic_warmup``, ``value_pretrain_episodes`` or ``values_only``.
     With ``resume`` the run continues from its own latest.pt and this is only kept on record."""
     value_pretrain_episodes: int = 0
     """Fine-tuning from a checkpoint without critics: episodes of the loaded policy (acting as in training, on the

@@ -143,8 +143,10 @@ class SacAgent:
         targets = self.targets_fast if self.fast else self.targets
         critic_target, selection_target = targets(b)
         with torch.no_grad():
-            state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask")) if self.fast else m.encoder(
-                b["agents"], b["hidden"], b.get("mask"))[0]
+            if self.fast:
+                state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask"))
+            else:
+                state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
         losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
         if m.selection is not None:
