@@ -24,9 +24,11 @@ from mjcrowd.validation import non_negative, require
 DECISION_RULES = ("selection", "mean", "turn-aware")
 # The rules that score the actor's samples: they need the selection network.
 SELECTION_RULES = ("selection", "turn-aware")
-# Score units (the selection network's Q-values) per radian. Not tuned: on the
-# MuJoCo-tuned SH-SACGNN checkpoint the four samples' scores span ~0.06 (median
-# per step), so a quarter turn (0.16) outweighs a typical preference.
+# Score units (the selection network's Q-values) per radian. On the MuJoCo-tuned
+# SH-SACGNN checkpoint the four samples' scores span ~0.06 (median per step), so
+# a quarter turn (0.16) outweighs a typical preference. Of 0.05, 0.1 and 0.3,
+# 0.1 validated best there (README, "The decision rule on wheels"), still below
+# plain selection: no shipped checkpoint deploys with this rule.
 DEFAULT_TURN_COST = 0.1
 # m/s; slower than this the velocity gives no heading, and no sample is penalised.
 MIN_HEADING_SPEED = 0.05
