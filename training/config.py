@@ -18,6 +18,8 @@ from mjcrowd.rungs import RUNGS, Rung
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
 
 DEVICES = ("auto", "cpu", "cuda")
+# Rules validation can judge a run by (the turn-aware rule needs the observation, not the batched features).
+VALIDATION_RULES = ("selection", "mean")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,6 +96,10 @@ class TrainConfig:
     """Validate on the validation cases every this many RL episodes."""
     val_cases: int = SPLIT_SIZE["val"]
     """Validation cases (the first val_cases of the validation split)."""
+    val_rule: str = ""
+    """The decision rule validation (and so best.pt) is judged by: selection or mean. Empty: the variant's own
+    (selection for SH-SACGNN, mean for the others). On wheels the mean can be the better deploy rule; judge the run
+    by the rule it will ship with (training.ship takes it as the deploy rule)."""
     log_interval: int = 100
     """Write a training log row every this many RL episodes."""
     device: str = "auto"
@@ -121,6 +127,10 @@ class TrainConfig:
             positive(name, getattr(self, name))
         require(not self.values_only or self.variant == "sh-sacgnn",
                 f"values_only improves the policy through the selection network, which {self.variant} has none of")
+        if self.val_rule:
+            choice("val_rule", self.val_rule, VALIDATION_RULES)
+            require(self.val_rule == "mean" or self.variant == "sh-sacgnn",
+                    f"val_rule selection needs a selection network, which {self.variant} has none of")
         if self.actor_lr is not None:
             positive("actor_lr", self.actor_lr)
         require(not self.freeze_encoder or self.init_from,

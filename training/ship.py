@@ -54,8 +54,9 @@ def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool =
     # Refuses a corrupt or mismatched file. SARL/RGL runs (training.value_train) have their own format.
     value_based = checkpoint_format(best) == VALUE_FORMAT
     model, payload = load_value_model(best) if value_based else load_model(best)
-    deploy = _deploy_fields(model, value_based, deploy_rule, turn_cost)
     config = json.loads((run_dir / "config.json").read_text())
+    # A run validated by a rule (--val-rule) deploys with it unless told otherwise.
+    deploy = _deploy_fields(model, value_based, deploy_rule or config.get("val_rule") or None, turn_cost)
     latest = load_checkpoint(run_dir / "latest.pt", expected_format=VALUE_FORMAT if value_based else FORMAT)
     latest = latest["training"]["state"]
     with open(run_dir / "validation.csv", newline="") as f:

@@ -254,7 +254,8 @@ class Trainer(TrainingRun):
         seeds = list(range(SPLIT_SEED_START["val"], SPLIT_SEED_START["val"] + n))
         collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len)
         collector.start(n, self.rng, seeds)
-        act = self._act(not self.network_config.uses_selection, torch.Generator().manual_seed(_VALIDATION_SEED))
+        rule = self.config.val_rule or ("selection" if self.network_config.uses_selection else "mean")
+        act = self._act(rule == "mean", torch.Generator().manual_seed(_VALIDATION_SEED))
         results = []
         while collector.active:
             results.extend(collector.tick(act)[1])
