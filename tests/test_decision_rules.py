@@ -211,7 +211,7 @@ def test_make_policy_takes_a_shipped_turn_aware_entry_unless_told(tmp_path, monk
     assert make_policy("sh-sacgnn", n_humans=5).rule == "selection"
 
 
-def _fake_run(folder, variant: str = "sh-sacgnn"):
+def _fake_run(folder, variant: str = "sh-sacgnn", **config):
     """What ``training.ship`` reads of a finished run, without training it."""
     folder.mkdir()
     write_checkpoint(folder / "best.pt", variant)
@@ -219,7 +219,7 @@ def _fake_run(folder, variant: str = "sh-sacgnn"):
     save_checkpoint(folder / "latest.pt", {**{k: v for k, v in payload.items() if k != "format"},
                                            "training": {"state": {"episodes": 12, "wall_time": 36.0}}}, FORMAT)
     (folder / "config.json").write_text(json.dumps({"seed": 0, "il_episodes": 6, "rl_episodes": 12,
-                                                    "updates_per_step": 0.25}))
+                                                    "updates_per_step": 0.25, **config}))
     with open(folder / "validation.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, ["episodes", "success", "collision", "timeout"])
         writer.writeheader()
@@ -252,3 +252,14 @@ def test_ship_writes_the_deploy_fields(tmp_path, monkeypatch, capsys):
                              "--turn-cost", "0.25"]) == 2
     assert "turn_cost is for the turn-aware rule" in capsys.readouterr().err
     assert [e["deploy_rule"] for e in shipped.manifest()] == ["mean", "turn-aware"]
+
+
+def test_ship_deploys_a_run_with_the_rule_it_was_validated_by(tmp_path, monkeypatch):
+    folder = tmp_path / "checkpoints"
+    folder.mkdir()
+    _fake_manifest(monkeypatch, folder, [])
+    run = _fake_run(tmp_path / "run", val_rule="mean")
+    assert ship_module.ship(run, records=tmp_path / "records")["deploy_rule"] == "mean"
+    # Told otherwise, the flag wins.
+    entry = ship_module.ship(run, records=tmp_path / "records", replace=True, deploy_rule="selection")
+    assert entry["deploy_rule"] == "selection"

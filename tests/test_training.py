@@ -82,6 +82,28 @@ def _copy(run, tmp_path):
     return Path(shutil.copytree(run, tmp_path / "run"))
 
 
+def test_validation_judges_by_the_val_rule(tmp_path, monkeypatch):
+    deterministic = []
+    act = Trainer._act
+    monkeypatch.setattr(Trainer, "_act", lambda self, det, generator: deterministic.append(det) or act(self, det, generator))
+    cases = [("sh-sacgnn", "", False), ("sh-sacgnn", "mean", True), ("sh-sacgnn", "selection", False),
+             ("sacgnn", "", True)]
+    for variant, rule, _ in cases:
+        config = TrainConfig(out=str(tmp_path / f"{variant}{rule}"), variant=variant, val_rule=rule,
+                             **{**TINY, "val_cases": 2, "n_envs": 2})
+        trainer = Trainer(config)
+        trainer.prepare()
+        assert trainer.validate()["success"] >= 0
+    assert deterministic == [expected for *_, expected in cases]
+
+
+def test_a_bad_val_rule_is_refused():
+    with pytest.raises(ValueError, match="choose one of selection, mean"):
+        TrainConfig(val_rule="turn-aware")
+    with pytest.raises(ValueError, match="selection network"):
+        TrainConfig(variant="h-sacgnn", val_rule="selection")
+
+
 def test_imitation_loss_falls():
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
