@@ -62,6 +62,9 @@ class TrainConfig:
     the loaded actor reads stay as they were. Needs ``init_from``."""
     actor_lr: float | None = None
     """The actor's learning rate (default: ``lr``)."""
+    actor_anchor: float = 0.0
+    """Fine-tuning: weight β of KL(π ‖ π₀) in the actor's loss, π₀ the loaded actor (frozen): the actor moves only
+    where the critics' gain outweighs leaving a policy that already works. 0: plain SAC."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
@@ -135,6 +138,11 @@ class TrainConfig:
             positive("actor_lr", self.actor_lr)
         require(not self.freeze_encoder or self.init_from,
                 "freeze_encoder is for fine-tuning (init_from): imitation and SAC from scratch train the encoder")
+        non_negative("actor_anchor", self.actor_anchor)
+        require(not self.actor_anchor or self.init_from,
+                "actor_anchor keeps a fine-tune close to the actor it loads: it needs init_from")
+        require(not (self.actor_anchor and self.values_only),
+                "actor_anchor regularises the actor's steps, and values_only takes none")
         non_negative("alpha", self.alpha)
         positive("gamma", self.gamma)
         require(self.gamma <= 1, f"gamma must be in (0, 1], got {self.gamma}")

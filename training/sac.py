@@ -7,6 +7,11 @@ Update order per batch (paper Algorithm 1, SAC as in Haarnoja et al. 2018):
 3. selection: TD target r + γ(1 − terminated) max_k Q_sel'(s', a'_k) over m
    samples a'_k ~ π(s'), the way the selection module picks actions;
 4. Polyak update of the target encoder, critics and selection network.
+
+A fine-tune may anchor the actor (``anchor_actor``): its loss adds
+β·KL(π(·|s) ‖ π₀(·|s)) to a frozen copy π₀ of the actor it started from, so
+the policy moves where the critics' gradient is worth more than staying close
+to a policy that already works (as behaviour-regularised fine-tuning does).
 """
 
 from __future__ import annotations
@@ -31,6 +36,14 @@ def _sample_from(actor, mean: torch.Tensor, log_std: torch.Tensor, n: int | None
     log_prob = (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
     log_prob = log_prob - (torch.log(1 - squashed.pow(2) + 1e-6) + math.log(actor.action_bound)).sum(-1)
     return squashed * actor.action_bound, log_prob
+
+
+def gaussian_kl(mean, log_std, mean0, log_std0) -> torch.Tensor:
+    """KL(N(mean, std) ‖ N(mean0, std0)) of diagonal Gaussians, summed over the
+    last axis (the pre-tanh actions: tanh is one-to-one, so the squashed
+    policies' KL is the same)."""
+    var, var0 = (2 * log_std).exp(), (2 * log_std0).exp()
+    return (log_std0 - log_std + (var + (mean - mean0).pow(2)) / (2 * var0) - 0.5).sum(-1)
 
 
 def _fused_adam_available() -> bool:
@@ -76,6 +89,39 @@ class SacAgent:
         if m.selection is not None:
             self._online += list(m.selection.parameters())
             self._targets += list(self.target.selection.parameters())
+        self.anchor = None  # a frozen copy of the actor the actor's loss stays close to
+        self.anchor_weight = 0.0
+
+    def anchor_actor(self, weight: float) -> None:
+        """From now on the actor's loss adds ``weight`` × KL(π ‖ π₀) to the actor as it is now."""
+        if weight <= 0:
+            raise ValueError(f"the anchor's weight must be > 0, got {weight}")
+        self.anchor = copy.deepcopy(self.model.actor).requires_grad_(False)
+        self.anchor_weight = weight
+
+    def drop_anchor(self) -> None:
+        self.anchor, self.anchor_weight = None, 0.0
+
+    def _actor_loss(self, features: torch.Tensor, losses: dict) -> torch.Tensor:
+        """α log π(a|s) − min Q(s, a), a ~ π(s), plus the anchor's KL when there
+        is one; the critics take no step from it (only the actor's optimiser steps)."""
+        m = self.model
+        if self.anchor is None:
+            action, log_prob = m.actor.sample(features)
+        else:
+            mean, log_std = m.actor.distribution(features)
+            action, log_prob = _sample_from(m.actor, mean, log_std)
+        q1_pi, q2_pi = m.critic(features, action)
+        actor_loss = (self.alpha * log_prob - torch.min(q1_pi, q2_pi)).mean()
+        losses["entropy"] = -log_prob.mean().item()
+        if self.anchor is not None:
+            with torch.no_grad():
+                mean0, log_std0 = self.anchor.distribution(features)
+            kl = gaussian_kl(mean, log_std, mean0, log_std0).mean()
+            losses["anchor_kl"] = kl.item()
+            actor_loss = actor_loss + self.anchor_weight * kl
+        losses["actor"] = actor_loss.item()
+        return actor_loss
 
     def tensors(self, batch: dict) -> dict[str, torch.Tensor]:
         return {k: torch.as_tensor(v, device=self.device) for k, v in batch.items()}
@@ -166,15 +212,12 @@ class SacAgent:
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
 
         features = state.detach()
-        action, log_prob = m.actor.sample(features)
+        losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
         m.critic.requires_grad_(False)
         try:
-            q1_pi, q2_pi = m.critic(features, action)
+            actor_loss = self._actor_loss(features, losses)
         finally:
             m.critic.requires_grad_(True)
-        actor_loss = (self.alpha * log_prob - torch.min(q1_pi, q2_pi)).mean()
-        losses = {"critic": critic_loss.item(), "actor": actor_loss.item(), "q": q1.mean().item(),
-                  "entropy": -log_prob.mean().item()}
         # The actor and the selection losses reach disjoint parameters (features
         # are detached, the critics frozen): one backward of their sum gives each
         # its own gradients, and neither step changes what the other loss reads.
@@ -201,16 +244,11 @@ class SacAgent:
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
 
         features = state.detach()
-        action, log_prob = m.actor.sample(features)
-        # Critic weights take no step from this loss: only the actor's optimiser steps.
-        q1_pi, q2_pi = m.critic(features, action)
-        actor_loss = (self.alpha * log_prob - torch.min(q1_pi, q2_pi)).mean()
+        losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
+        actor_loss = self._actor_loss(features, losses)
         self.actor_optim.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_optim.step()
-
-        losses = {"critic": critic_loss.item(), "actor": actor_loss.item(), "q": q1.mean().item(),
-                  "entropy": -log_prob.mean().item()}
         if m.selection is not None:
             losses["selection"] = self._selection_step(features, b["action"], selection_target)
         self._polyak()
@@ -278,6 +316,9 @@ class SacAgent:
                "critic_optim": self.critic_optim.state_dict(), "actor_optim": self.actor_optim.state_dict()}
         if self.selection_optim is not None:
             out["selection_optim"] = self.selection_optim.state_dict()
+        if self.anchor is not None:
+            # A resumed fine-tune stays anchored to the actor it started from, not the one it reached.
+            out["anchor"] = {"actor": self.anchor.state_dict(), "weight": self.anchor_weight}
         return out
 
     def load_state_dict(self, state: dict) -> None:
@@ -287,6 +328,9 @@ class SacAgent:
         self.actor_optim.load_state_dict(state["actor_optim"])
         if self.selection_optim is not None:
             self.selection_optim.load_state_dict(state["selection_optim"])
+        if "anchor" in state:
+            self.anchor_actor(state["anchor"]["weight"])
+            self.anchor.load_state_dict(state["anchor"]["actor"])
         # A loaded optimiser takes the saved group settings: keep this agent's kind of Adam.
         for optim in filter(None, (self.critic_optim, self.actor_optim, self.selection_optim)):
             for group in optim.param_groups:

@@ -127,6 +127,11 @@ class Trainer(TrainingRun):
         else:
             self._start_from_deploy_checkpoint(path, payload)
         self.agent.set_lr(self.config.lr, self.config.actor_lr)  # the loaded optimiser state carries the old rates
+        # The anchor is the actor this run starts from (not one a loaded run may have had).
+        if self.config.actor_anchor:
+            self.agent.anchor_actor(self.config.actor_anchor)
+        else:
+            self.agent.drop_anchor()
         self.state["stage"] = "rl"
         val = self.validate()
         self.state["best_success"] = val["success"]
