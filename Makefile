@@ -20,7 +20,7 @@ help:
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
-	@echo "make finetune-mujoco-h10 / finetune-real-h5  tune a shipped SH-SACGNN's value networks on a ladder rung (SEED=0)"
+	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN in MuJoCo at 10 humans / on the real rung at 5 (SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -120,25 +120,27 @@ finetune: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --world mujoco --init-from $(FROM) \
 		--rl-episodes 1500 --learning-starts 4000 --lr 1e-4 --val-interval 250 --log-interval 50 $(ARGS)
 
-# Fine-tuning recipes on a ladder rung, from a shipped checkpoint (no critics).
-# The value networks alone learn on the rung: fresh critics and the selection
-# network first regress the loaded policy's own returns (150 episodes), then
-# follow TD; the encoder and the actor stay as shipped, so the policy improves
-# through the selection among its m samples (full SAC updates collapsed: README).
-# Resumable: ARGS=--resume. SEED=1 etc.
-#   make finetune-mujoco-h10   SH-SACGNN, 10 humans, `mujoco` rung, from sh-sacgnn_h10.pt
-#   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt
-#                              (it validated better there than the holonomic runs)
+# Fine-tuning recipes from a shipped checkpoint (no critics): fresh critics and
+# the selection network first regress the loaded policy's own returns (150
+# episodes), then learn by TD. Resumable: ARGS=--resume. SEED=1 etc.
+#   make finetune-mujoco-h10   SH-SACGNN, 10 humans, MuJoCo (0.3 m), from sh-sacgnn_h10.pt: after 2,000
+#                              value-only updates, full SAC with the encoder frozen and the actor anchored
+#                              to the loaded one (beta = 0.1; free SAC collapses: README), judged by the
+#                              mean action (its deploy rule)
+#   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt (it validated
+#                              better there than the holonomic runs): the value networks alone
 SEED ?= 0
-RUNG_RECIPE := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --values-only --lr 1e-4 \
-	--updates-per-step 0.5 --val-interval 150 --log-interval 50 --threads 1 --seed $(SEED)
+VALUE_PRETRAIN := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --lr 1e-4 --log-interval 50 \
+	--threads 1 --seed $(SEED)
 finetune-mujoco-h10: install
-	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung mujoco --rl-episodes 600 \
-		--init-from training/checkpoints/sh-sacgnn_h10.pt $(RUNG_RECIPE) $(ARGS)
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --world mujoco --rl-episodes 1200 \
+		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
+		--freeze-encoder --actor-anchor 0.1 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
 
 finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \
-		--init-from training/checkpoints/sh-sacgnn_h5_mujoco.pt $(RUNG_RECIPE) $(ARGS)
+		--init-from training/checkpoints/sh-sacgnn_h5_mujoco.pt $(VALUE_PRETRAIN) --values-only \
+		--updates-per-step 0.5 --val-interval 150 $(ARGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache
