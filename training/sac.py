@@ -107,6 +107,7 @@ class SacAgent:
         is one; the critics take no step from it (only the actor's optimiser steps)."""
         m = self.model
         if self.anchor is None:
+            # actor.sample, as before the anchor existed: unanchored runs replay bit for bit.
             action, log_prob = m.actor.sample(features)
         else:
             mean, log_std = m.actor.distribution(features)

@@ -33,6 +33,7 @@ from tqdm import tqdm
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.config import HISTORY_LEN, SPLIT_SEED_START
 from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, network_config_to_dict, save_checkpoint
+from mjcrowd.policies.decision_rules import default_rule
 from mjcrowd.policies.features import inputs_and_mask
 from mjcrowd.policies.networks import NetworkConfig
 from training.collector import VecCollector, outcome_rates
@@ -259,7 +260,7 @@ class Trainer(TrainingRun):
         seeds = list(range(SPLIT_SEED_START["val"], SPLIT_SEED_START["val"] + n))
         collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len)
         collector.start(n, self.rng, seeds)
-        rule = self.config.val_rule or ("selection" if self.network_config.uses_selection else "mean")
+        rule = self.config.val_rule or default_rule(self.network_config.uses_selection)
         act = self._act(rule == "mean", torch.Generator().manual_seed(_VALIDATION_SEED))
         results = []
         while collector.active:
