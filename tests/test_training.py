@@ -529,6 +529,17 @@ def test_training_on_a_rung_records_its_radius_and_runs_its_factors(tmp_path, mo
         TrainConfig(out=str(tmp_path / "x"), rung="real", world="unicycle")
 
 
+def test_no_footprint_trains_a_rung_at_the_benchmark_radius(tmp_path):
+    """--no-footprint keeps a rung's other factors but the 0.3 m radius, as
+    evaluation runs that rung for a 0.3 m checkpoint; the run records it."""
+    config = TrainConfig(out=str(tmp_path / "run"), rung="+delay", footprint=False, **TINY)
+    kwargs = Trainer(config).env_kwargs
+    assert kwargs["footprint"] is False and kwargs["world"] == "mujoco" and kwargs["actuation_delay"] > 0
+    assert Trainer(dataclasses.replace(config, footprint=True)).env_kwargs["footprint"] is True
+    with pytest.raises(ValueError, match="footprint off applies to a --rung"):
+        TrainConfig(out=str(tmp_path / "x"), world="mujoco", footprint=False)
+
+
 def test_training_on_a_perception_rung_keeps_the_masks(tmp_path):
     """On the `real` rung the humans come through LiDAR: slots of unseen humans
     are masked, and the replay buffer, its file and the SAC update carry the masks."""

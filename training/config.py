@@ -14,7 +14,7 @@ import tyro
 
 from mjcrowd.config import SPLIT_SIZE, WORLDS
 from mjcrowd.policies.networks import VARIANTS
-from mjcrowd.rungs import RUNGS, Rung
+from mjcrowd.rungs import RUNGS, Rung, for_policy
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
 
 DEVICES = ("auto", "cpu", "cuda")
@@ -40,6 +40,10 @@ class TrainConfig:
     """A ladder rung to train and validate on (``mjcrowd.rungs.RUNGS``: holonomic+footprint, mujoco, +delay,
     +randomised, real, ...): its world and factors. Empty: ``world`` with every factor off. Randomised physics
     is drawn from each training case's own seed, so the test cases' draws are never seen."""
+    footprint: bool = True
+    """With ``--no-footprint`` the rung runs as a 0.3 m policy runs it in evaluation (``rungs.for_policy``): the
+    observation's radius stays the benchmark disc's. For fine-tuning a 0.3 m checkpoint on a footprint rung
+    (``real``, ``mujoco``) without changing the radius its actor was trained to read."""
     init_from: str = ""
     """A checkpoint to start SAC from; skips imitation. Used to fine-tune. A run's latest.pt brings its critics
     and optimisers; a deploy checkpoint (best.pt, a shipped one) has no critics and needs a way to fit fresh
@@ -119,6 +123,7 @@ class TrainConfig:
             require(self.world in ("holonomic", rung_world),
                     f"world {self.world!r} contradicts rung {self.rung!r} (a {rung_world} rung); pass one of them")
             object.__setattr__(self, "world", rung_world)
+        require(self.footprint or self.rung, "footprint off applies to a --rung; a bare --world has none")
         choice("device", self.device, DEVICES)
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):
@@ -157,8 +162,9 @@ class TrainConfig:
 
     @property
     def env_rung(self) -> Rung:
-        """The rung trained on: ``rung``, or ``world`` with every factor off."""
-        return RUNGS[self.rung] if self.rung else Rung(self.world, world=self.world)
+        """The rung trained on: ``rung`` (without its footprint under ``--no-footprint``), or ``world`` with
+        every factor off."""
+        return for_policy(RUNGS[self.rung], self.footprint) if self.rung else Rung(self.world, world=self.world)
 
 
 def default_run_dir(variant: str, n_humans: int, world: str, seed: int) -> str:
