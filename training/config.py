@@ -69,6 +69,9 @@ class TrainConfig:
     actor_anchor: float = 0.0
     """Fine-tuning: weight β of KL(π ‖ π₀) in the actor's loss, π₀ the loaded actor (frozen): the actor moves only
     where the critics' gain outweighs leaving a policy that already works. 0: plain SAC."""
+    conservative: float = 0.0
+    """Weight w of CQL(H)'s penalty in the critics' loss (``training.sac``): Q is pushed down at actions the replay
+    does not hold, so the actor has fewer critic errors to climb. 0: plain SAC critics."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
@@ -148,6 +151,7 @@ class TrainConfig:
                 "actor_anchor keeps a fine-tune close to the actor it loads: it needs init_from")
         require(not (self.actor_anchor and self.values_only),
                 "actor_anchor regularises the actor's steps, and values_only takes none")
+        non_negative("conservative", self.conservative)
         non_negative("alpha", self.alpha)
         positive("gamma", self.gamma)
         require(self.gamma <= 1, f"gamma must be in (0, 1], got {self.gamma}")

@@ -12,6 +12,11 @@ A fine-tune may anchor the actor (``anchor_actor``): its loss adds
 β·KL(π(·|s) ‖ π₀(·|s)) to a frozen copy π₀ of the actor it started from, so
 the policy moves where the critics' gradient is worth more than staying close
 to a policy that already works (as behaviour-regularised fine-tuning does).
+
+The critics may be conservative (``conservative``, CQL(H), Kumar et al. 2020):
+their loss adds w·(log Σ_a exp Q(s, a) − Q(s, a_replay)) over uniform and
+policy actions, which lowers Q where the replay has no data, the errors a
+fine-tuned actor otherwise climbs.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ import torch
 import torch.nn.functional as F
 
 from mjcrowd.policies.networks import NetworkConfig, SacgnnModel, encode_fast
+
+CQL_SAMPLES = 4  # uniform and policy actions per state in the conservative penalty (each)
 
 
 def _sample_from(actor, mean: torch.Tensor, log_std: torch.Tensor, n: int | None = None):
@@ -69,12 +76,16 @@ def _q_many_fast(q, state: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
 
 class SacAgent:
     def __init__(self, config: NetworkConfig, lr: float, alpha: float, gamma: float, tau: float, device="cpu",
-                 fast: bool = True) -> None:
+                 fast: bool = True, conservative: float = 0.0) -> None:
         """``fast`` selects the training-only rewrites of the update (the same
         maths, different rounding: see tests/test_fast_update.py); False is the
-        reference update, op for op the code before the rewrite."""
+        reference update, op for op the code before the rewrite. ``conservative``
+        is CQL(H)'s weight w on the critics' penalty (0: plain SAC critics)."""
+        if conservative < 0:
+            raise ValueError(f"the conservative weight must be >= 0, got {conservative}")
         self.device = torch.device(device)
         self.fast = fast
+        self.conservative = conservative
         self.model = SacgnnModel(config).to(self.device)
         self.target = copy.deepcopy(self.model).requires_grad_(False)
         self.alpha, self.gamma, self.tau = alpha, gamma, tau
@@ -165,11 +176,34 @@ class SacAgent:
             selection_target = b["reward"] + self.gamma * not_done * best_next
         return critic_target, selection_target
 
+    def conservative_penalty(self, state: torch.Tensor, q_replay: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+        """CQL(H)'s penalty summed over the twin critics: a soft maximum of Q
+        over CQL_SAMPLES uniform and CQL_SAMPLES policy actions (each weighted
+        by its density, so the sum estimates log ∫ exp Q da) less Q at the
+        replayed action. Its gradient pushes Q down off the data and up on it."""
+        m = self.model
+        bound = m.actor.action_bound
+        with torch.no_grad():
+            features = state.detach()
+            mean, log_std = m.actor.distribution(features)
+            policy_actions, policy_log_prob = _sample_from(m.actor, mean, log_std, CQL_SAMPLES)
+            uniform = (torch.rand_like(policy_actions) * 2 - 1) * bound
+            actions = torch.cat([uniform, policy_actions], dim=1)
+            log_density = torch.cat([torch.full_like(policy_log_prob, -2 * math.log(2 * bound)), policy_log_prob], 1)
+        penalty = 0.0
+        for q, q_data in zip((m.critic.q1, m.critic.q2), q_replay):
+            q_off = q(state, actions) - log_density
+            penalty = penalty + (torch.logsumexp(q_off, dim=1) - math.log(2 * CQL_SAMPLES) - q_data).mean()
+        return penalty
+
     def _critic_step(self, state, action, target):
         """One step of the twin critics (and, through ``state``, the encoder)
-        on the TD target; returns Q1 and the loss."""
+        on the TD target, plus the conservative penalty when there is one;
+        returns Q1 and the loss."""
         q1, q2 = self.model.critic(state, action)
         critic_loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)
+        if self.conservative:
+            critic_loss = critic_loss + self.conservative * self.conservative_penalty(state, (q1, q2))
         self.critic_optim.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_optim.step()

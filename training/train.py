@@ -68,7 +68,8 @@ class Trainer(TrainingRun):
         # Seeded before the networks are built: their initial weights come from torch's global stream
         # (which the SAC updates draw from as well).
         torch.manual_seed(config.seed)
-        self.agent = SacAgent(self.network_config, config.lr, config.alpha, config.gamma, config.tau, self.device)
+        self.agent = SacAgent(self.network_config, config.lr, config.alpha, config.gamma, config.tau, self.device,
+                              conservative=config.conservative)
         self.agent.set_lr(config.lr, config.actor_lr)
         if config.freeze_encoder:
             self.agent.freeze_encoder()
