@@ -135,7 +135,7 @@ VALUE_PRETRAIN := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --lr 
 finetune-mujoco-h10: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --world mujoco --rl-episodes 1200 \
 		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
-		--freeze-encoder --actor-anchor 0.1 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
+		--freeze-encoder --actor-anchor 0.1 --alpha 0.01 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
 
 finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \
