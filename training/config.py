@@ -71,7 +71,8 @@ class TrainConfig:
     where the critics' gain outweighs leaving a policy that already works. 0: plain SAC."""
     conservative: float = 0.0
     """Weight w of CQL(H)'s penalty in the critics' loss (``training.sac``): Q is pushed down at actions the replay
-    does not hold, so the actor has fewer critic errors to climb. 0: plain SAC critics."""
+    does not hold, so the actor has fewer critic errors to climb. 0: plain SAC critics. On wheels it made the
+    anchored fine-tunes collapse (README, runs L–L3)."""
     learning_starts: int = 0
     """Env steps to collect before the first update (fills an empty replay buffer when fine-tuning)."""
     # Imitation stage (paper: 2k ORCA demonstration episodes, lr 1e-3).
