@@ -125,8 +125,8 @@ finetune: install
 # episodes), then learn by TD. Resumable: ARGS=--resume. SEED=1 etc.
 #   make finetune-mujoco-h10   SH-SACGNN, 10 humans, MuJoCo (0.3 m), from sh-sacgnn_h10.pt: after 2,000
 #                              value-only updates, full SAC with the encoder frozen and the actor anchored
-#                              to the loaded one (beta = 0.1; free SAC collapses: README), judged by the
-#                              mean action (its deploy rule)
+#                              to the loaded one (beta = 0.1; free SAC collapses: README), SAC's entropy
+#                              weight 0.01 (run O), judged by the mean action (its deploy rule)
 #   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt (it validated
 #                              better there than the holonomic runs): the value networks alone
 SEED ?= 0

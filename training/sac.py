@@ -184,15 +184,15 @@ class SacAgent:
         m = self.model
         bound = m.actor.action_bound
         with torch.no_grad():
-            features = state.detach()
-            mean, log_std = m.actor.distribution(features)
+            mean, log_std = m.actor.distribution(state)
             policy_actions, policy_log_prob = _sample_from(m.actor, mean, log_std, CQL_SAMPLES)
             uniform = (torch.rand_like(policy_actions) * 2 - 1) * bound
             actions = torch.cat([uniform, policy_actions], dim=1)
             log_density = torch.cat([torch.full_like(policy_log_prob, -2 * math.log(2 * bound)), policy_log_prob], 1)
+        q_many = _q_many_fast if self.fast else (lambda q, s, a: q(s, a))  # fast: the state's layer once
         penalty = 0.0
         for q, q_data in zip((m.critic.q1, m.critic.q2), q_replay):
-            q_off = q(state, actions) - log_density
+            q_off = q_many(q, state, actions) - log_density
             penalty = penalty + (torch.logsumexp(q_off, dim=1) - math.log(2 * CQL_SAMPLES) - q_data).mean()
         return penalty
 
