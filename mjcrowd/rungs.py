@@ -19,7 +19,9 @@ asked (``for_policy``): see ``mjcrowd.evaluation.ladder``.
 
 Single factors go on ``bare-mujoco`` (today's MuJoCo world, every factor
 off) one at a time: ``factor_rungs(("delay", "perception"))`` gives
-``mujoco+delay`` and ``mujoco+perception``. A new rung is a new ``Rung``::
+``mujoco+delay`` and ``mujoco+perception``. ``DIAGNOSTIC_RUNGS`` take one part
+of ``real`` away again (``real-true-pose``: the robot's own pose exact), to
+say what that part costs. A new rung is a new ``Rung``::
 
     from mjcrowd.rungs import RUNGS, Rung
     heavy = RUNGS["mujoco"].with_factors(name="mujoco+slow-lidar", observation_delay=0.2)
@@ -38,7 +40,7 @@ from mjcrowd.config import (
     WORLDS,
     RandomisationConfig,
 )
-from mjcrowd.perception.config import PerceptionConfig
+from mjcrowd.perception.config import PerceptionConfig, PoseErrorConfig
 from mjcrowd.validation import require
 
 # A factor and the Rung fields it sets; "delay" is both delays (one rung).
@@ -155,6 +157,16 @@ def factor_rung(factor: str) -> Rung:
 
 
 FACTOR_RUNGS = {f"mujoco+{factor}": factor_rung(factor) for factor in FACTORS}
+# Rungs that take one part of ``real`` away again, to say which part costs
+# what: with the robot's own pose exact, what is left of ``real``'s cost
+# (over ``+randomised``, where the humans are known exactly) is the humans'
+# perception, LiDAR to tracker.
+DIAGNOSTIC_RUNGS = {
+    "real-true-pose": RUNGS["real"].with_factors(
+        name="real-true-pose",
+        perception=PerceptionConfig(pose_error=PoseErrorConfig(position_sigma=0.0, heading_sigma=0.0)),
+        adds="real with the robot's own pose exact: humans through LiDAR and tracker only"),
+}
 
 
 def parse_factors(text: str | None) -> tuple[str, ...]:
@@ -177,11 +189,11 @@ def factor_rungs(factors) -> tuple[Rung, ...]:
 
 
 def rung_names() -> list[str]:
-    return [*RUNGS, *ALIASES, BARE_MUJOCO.name, *FACTOR_RUNGS]
+    return [*RUNGS, *ALIASES, BARE_MUJOCO.name, *FACTOR_RUNGS, *DIAGNOSTIC_RUNGS]
 
 
 def get_rung(name: str) -> Rung:
-    """A preset by name: a ladder rung, ``bare-mujoco`` or ``mujoco+<factor>``."""
+    """A preset by name: a ladder rung, ``bare-mujoco``, ``mujoco+<factor>`` or a diagnostic rung."""
     name = ALIASES.get(name, name)
     if name in RUNGS:
         return RUNGS[name]
@@ -189,6 +201,8 @@ def get_rung(name: str) -> Rung:
         return BARE_MUJOCO
     if name in FACTOR_RUNGS:
         return FACTOR_RUNGS[name]
+    if name in DIAGNOSTIC_RUNGS:
+        return DIAGNOSTIC_RUNGS[name]
     raise ValueError(f"unknown rung {name!r}; choose one of {', '.join(rung_names())}")
 
 
@@ -198,5 +212,5 @@ def for_policy(rung: Rung, footprint: bool) -> Rung:
     return rung if footprint or not rung.footprint else rung.with_factors(footprint=False)
 
 
-__all__ = ["ALIASES", "BARE_MUJOCO", "FACTORS", "FACTOR_RUNGS", "LADDER", "RUNGS", "Rung", "factor_rung",
+__all__ = ["ALIASES", "BARE_MUJOCO", "DIAGNOSTIC_RUNGS", "FACTORS", "FACTOR_RUNGS", "LADDER", "RUNGS", "Rung", "factor_rung",
            "factor_rungs", "for_policy", "get_rung", "parse_factors", "rung_names"]

@@ -38,6 +38,25 @@ def test_presets_are_cumulative_one_difference_each():
     assert rungs.get_rung("+perception") is rungs.RUNGS["real"]
 
 
+def test_real_true_pose_is_real_with_an_exact_pose_and_nothing_else():
+    import numpy as np
+
+    true_pose = rungs.get_rung("real-true-pose")
+    assert rungs.RUNGS["real"].differences(true_pose) == ["perception"]
+    assert true_pose.perception.lidar == rungs.RUNGS["real"].perception.lidar
+    assert true_pose.perception.tracker == rungs.RUNGS["real"].perception.tracker
+    errors = {}
+    for name in ("real", "real-true-pose"):
+        env = CrowdNavEnv(n_humans=3, **rungs.get_rung(name).env_kwargs())
+        env.reset(seed=1000)
+        for _ in range(4):
+            env.step(np.zeros(2))
+        errors[name] = env._sensing.pose_error.value.copy()
+        env.close()
+    assert np.all(errors["real-true-pose"] == 0.0)
+    assert np.all(errors["real"] != 0.0)
+
+
 def test_a_user_rung_needs_no_package_edit(tmp_path):
     slow = rungs.RUNGS["unicycle"].with_factors(name="unicycle+slow", actuation_delay=0.05, adds="50 ms")
     assert rungs.RUNGS["unicycle"].differences(slow) == ["delay"]
