@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 \
+.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
@@ -21,6 +21,7 @@ help:
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
 	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN in MuJoCo at 10 humans / on the real rung at 5 (SEED=0)"
+	@echo "make finetune-footprint  fine-tune a shipped holonomic checkpoint at the chassis's 0.422 m radius (VARIANT=sacgnn HUMANS=5)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -129,6 +130,9 @@ finetune: install
 #                              weight 0.01 (run O), judged by the mean action (its deploy rule)
 #   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt (it validated
 #                              better there than the holonomic runs): the value networks alone
+#   make finetune-footprint    VARIANT (sacgnn, sh-sacgnn) at HUMANS, from VARIANT_hHUMANS.pt, in the kinematic
+#                              world at the chassis's 0.422 m radius (`holonomic+footprint`): full SAC, as the
+#                              kinematic world is where SAC trained these policies (runs Q and M, README)
 SEED ?= 0
 VALUE_PRETRAIN := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --lr 1e-4 --log-interval 50 \
 	--threads 1 --seed $(SEED)
@@ -141,6 +145,12 @@ finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \
 		--init-from training/checkpoints/sh-sacgnn_h5_mujoco.pt $(VALUE_PRETRAIN) --values-only \
 		--updates-per-step 0.5 --val-interval 150 $(ARGS)
+
+VARIANT ?= sacgnn
+finetune-footprint: install
+	$(PY) -m training.train --variant $(VARIANT) --n-humans $(HUMANS) --rung holonomic+footprint --rl-episodes 2000 \
+		--init-from training/checkpoints/$(VARIANT)_h$(HUMANS).pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
+		--updates-per-step 0.125 --val-interval 250 --val-rule mean $(ARGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache
