@@ -178,35 +178,37 @@ def policy_comparisons(runs: list[dict], family=FAMILY) -> str:
 
 
 def plot_gap(runs: list[dict], path: str | Path) -> Path:
-    """Success in each world, one pair of bars per policy and crowd size."""
+    """Success in each world, one pair of bars per policy; one panel per crowd size."""
+    import textwrap
+
     from matplotlib.figure import Figure
 
-    labels = [f"{r['label']}\n{r['humans']} humans".replace(" (", "\n(") for r in runs]
-    holonomic = [r["summaries"]["holonomic"]["success_rate"] for r in runs]
-    mujoco = [r["summaries"]["mujoco"]["success_rate"] for r in runs]
-
-    def error_bars(world):  # Wilson 95 %, as distances below and above the bar
-        spans = [(s["success_rate"], rate_interval(s["success_rate"], s["episodes"]))
-                 for s in (r["summaries"][world] for r in runs)]
-        return np.array([[rate - low for rate, (low, _) in spans], [high - rate for rate, (_, high) in spans]])
-
-    x = np.arange(len(runs))
-    fig = Figure(figsize=(max(6.0, 1.5 * len(runs)), 4.0), layout="constrained")
-    ax = fig.add_subplot()
-    bars = {"capsize": 2, "error_kw": {"elinewidth": 0.8, "ecolor": "#333333"}}
-    ax.bar(x - 0.2, holonomic, 0.4, yerr=error_bars("holonomic"), label="holonomic (kinematic)", color="#4c72b0",
-           **bars)
-    ax.bar(x + 0.2, mujoco, 0.4, yerr=error_bars("mujoco"), label="MuJoCo (skid-steer + PID)", color="#dd8452",
-           **bars)
-    for xi, (a, b) in enumerate(zip(holonomic, mujoco)):
-        ax.text(xi - 0.2, a + 0.01, f"{a:.2f}", ha="center", va="bottom", fontsize=8)
-        ax.text(xi + 0.2, b + 0.01, f"{b:.2f}", ha="center", va="bottom", fontsize=8)
-    ax.set_xticks(x, labels, fontsize=8)
-    ax.set_ylim(0, 1.25)
+    sizes = sorted({r["humans"] for r in runs})
+    panels = [[r for r in runs if r["humans"] == n] for n in sizes]
+    widest = max(len(panel) for panel in panels)
+    fig = Figure(figsize=(max(6.0, 1.15 * widest), 3.6 * len(panels)), layout="constrained")
     cases = sorted({r["summaries"]["mujoco"]["episodes"] for r in runs})
-    ax.set_ylabel(f"success rate, {' / '.join(map(str, cases))} cases (95 % Wilson)")
-    ax.set_title("The sim-to-real gap: same policy, same cases")
-    ax.legend(loc="upper left", fontsize=8, ncols=2)
+    bars = {"capsize": 2, "error_kw": {"elinewidth": 0.8, "ecolor": "#333333"}}
+    for row, (humans, panel) in enumerate(zip(sizes, panels)):
+        ax = fig.add_subplot(len(panels), 1, row + 1)
+        x = np.arange(len(panel))
+        for offset, world, name, color in ((-0.2, "holonomic", "holonomic (kinematic)", "#4c72b0"),
+                                           (0.2, "mujoco", "MuJoCo (skid-steer + PID)", "#dd8452")):
+            summaries = [r["summaries"][world] for r in panel]
+            rates = np.array([s["success_rate"] for s in summaries])
+            spans = np.array([rate_interval(s["success_rate"], s["episodes"]) for s in summaries])
+            # Wilson 95 %, as distances below and above the bar
+            ax.bar(x + offset, rates, 0.4, yerr=np.array([rates - spans[:, 0], spans[:, 1] - rates]), label=name,
+                   color=color, **bars)
+            for xi, rate in zip(x, rates):
+                ax.text(xi + offset, rate + 0.01, f"{rate:.2f}", ha="center", va="bottom", fontsize=7)
+        # Long labels ("SH-SACGNN (fine-tuned in MuJoCo) [mean action]") wrap instead of overlapping.
+        ax.set_xticks(x, [textwrap.fill(r["label"], 18, break_long_words=False) for r in panel], fontsize=7)
+        ax.set_xlim(-0.6, max(len(panel), widest) - 0.4)
+        ax.set_ylim(0, 1.25)
+        ax.set_ylabel(f"success, {' / '.join(map(str, cases))} cases\n(95 % Wilson)")
+        ax.set_title(f"The sim-to-real gap: same policy, same cases, {humans} humans")
+        ax.legend(loc="upper left", fontsize=8, ncols=2)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
