@@ -204,7 +204,7 @@ def plot_gap(runs: list[dict], path: str | Path) -> Path:
                 ax.text(xi + offset, rate + 0.01, f"{rate:.2f}", ha="center", va="bottom", fontsize=7)
         # Long labels ("SH-SACGNN (fine-tuned in MuJoCo) [mean action]") wrap instead of overlapping.
         ax.set_xticks(x, [textwrap.fill(r["label"], 18, break_long_words=False) for r in panel], fontsize=7)
-        ax.set_xlim(-0.6, max(len(panel), widest) - 0.4)
+        ax.set_xlim(-0.6, widest - 0.4)  # equal bar widths in every panel
         ax.set_ylim(0, 1.25)
         ax.set_ylabel(f"success, {' / '.join(map(str, cases))} cases\n(95 % Wilson)")
         ax.set_title(f"The sim-to-real gap: same policy, same cases, {humans} humans")
