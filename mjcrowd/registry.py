@@ -53,7 +53,7 @@ def is_import_path(name: str) -> bool:
 def slug(name: str) -> str:
     """A file-name-safe form of a name or import path: ``mypkg.mod:MyPolicy`` ->
     ``mypkg.mod-MyPolicy`` (sweep cells, default output folders)."""
-    return re.sub(r"[^A-Za-z0-9_.+-]+", "-", name).strip("-") or "unnamed"
+    return re.sub(r"[^A-Za-z0-9_.+@-]+", "-", name).strip("-") or "unnamed"
 
 
 def distribution_of(name: str) -> dict | None:

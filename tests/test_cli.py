@@ -171,7 +171,8 @@ def test_hostile_or_corrupt_checkpoint_is_refused_without_torch_advice(tmp_path,
 def test_env_flags_are_envconfig_fields_with_its_defaults():
     import dataclasses
 
-    from mjcrowd.cli import _env_kwargs, build_parser
+    from mjcrowd.cli import build_parser
+    from mjcrowd.evaluation.request import env_kwargs as _env_kwargs
     from mjcrowd.config import EnvConfig
 
     scalar = {f.name for f in dataclasses.fields(EnvConfig) if type(f.default) in (int, float, bool, str)}
@@ -206,7 +207,18 @@ def test_every_flag_shows_its_default():
 
 
 def test_rule_flags_reach_the_policy_only_when_given(capsys):
-    from mjcrowd.cli import eval_request, parse_eval_args
+    from mjcrowd.cli.commands import check_args
+    from mjcrowd.cli.parser import build_parser
+    from mjcrowd.evaluation.request import request_from_values
+
+    def parse_eval_args(argv):
+        args = build_parser().parse_args(["eval", *argv])
+        check_args(args)
+        return args
+
+    def eval_request(args):
+        request = request_from_values(args)
+        return request.spec, list(request.seeds)
 
     plain, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", "--cases", "1"]))
     # Runs from before the flags keep their policy_kwargs, so their --out directories stay theirs.
@@ -231,7 +243,18 @@ def test_rule_flags_reach_the_policy_only_when_given(capsys):
 
 
 def test_eval_of_a_shipped_checkpoint_runs_on_its_deploy_rung_unless_told(monkeypatch, capsys):
-    from mjcrowd.cli import eval_request, parse_eval_args
+    from mjcrowd.cli.commands import check_args
+    from mjcrowd.cli.parser import build_parser
+    from mjcrowd.evaluation.request import request_from_values
+
+    def parse_eval_args(argv):
+        args = build_parser().parse_args(["eval", *argv])
+        check_args(args)
+        return args
+
+    def eval_request(args):
+        request = request_from_values(args)
+        return request.spec, list(request.seeds)
     from mjcrowd.evaluation import evaluate as evaluate_module
     from mjcrowd.policies.shipped import CHECKPOINT_DIR
 
@@ -245,8 +268,9 @@ def test_eval_of_a_shipped_checkpoint_runs_on_its_deploy_rung_unless_told(monkey
     assert where() == ("holonomic", False)
     for told in (["--world", "holonomic"], ["--rung", "holonomic"], ["--no-footprint"], ["--observation-delay", "0"]):
         assert where("--trained-world", "mujoco", *told)[0] == "holonomic", told
-    assert where("--trained-world", "mujoco", "--checkpoint", str(CHECKPOINT_DIR / "sh-sacgnn_h5_mujoco.pt")) == (
-        "holonomic", False)
+    # Issue 23 item 6: --trained-world names a shipped file; with --checkpoint it would only mislabel the run.
+    with pytest.raises(ValueError, match="--trained-world picks a shipped checkpoint"):
+        where("--trained-world", "mujoco", "--checkpoint", str(CHECKPOINT_DIR / "sh-sacgnn_h5_mujoco.pt"))
 
     played = []
     monkeypatch.setattr(evaluate_module, "evaluate",

@@ -169,7 +169,8 @@ def test_shipped_checkpoints_decide_by_their_manifest_deploy_rule():
 def test_a_run_records_a_deploy_rule_that_is_not_the_variants_default():
     """Output directories are keyed by the policy kwargs: a shipped checkpoint
     that deploys by another rule than its variant's default is another run."""
-    from mjcrowd.cli import _policy_kwargs, build_parser
+    from mjcrowd.cli import build_parser
+    from mjcrowd.evaluation.request import policy_kwargs as _policy_kwargs
     from mjcrowd.policies.decision_rules import default_rule
 
     for entry in shipped.manifest():

@@ -160,7 +160,8 @@ def test_ladder_cli_runs_factors_and_refuses_bad_names(tmp_path, capsys):
 
 
 def test_rung_flags_resolve_to_env_kwargs():
-    from mjcrowd.cli import _env_kwargs, build_parser
+    from mjcrowd.cli import build_parser
+    from mjcrowd.evaluation.request import env_kwargs as _env_kwargs
     from mjcrowd.config import RandomisationConfig
     from mjcrowd.perception.config import PerceptionConfig
 

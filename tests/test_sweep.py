@@ -134,7 +134,7 @@ def test_spec_errors_name_the_cell():
         ({"eval": {"policy": "orca"}}, "nothing to run"),
         ({"cells": {"bad": {"policy": "orca", "world": "gazebo"}}}, "cell bad .*world"),
         ({"cells": {"bad": {"policy": "orca", "checkpoint": "x.pt"}}}, "cell bad .*checkpoint"),
-        ({"cells": {"bad": {"policy": "orca", "no-such-flag": 1}}}, "cell bad .*unrecognized"),
+        ({"cells": {"bad": {"policy": "orca", "no-such-flag": 1}}}, "cell bad .*unknown option .no-such-flag."),
     ]
     for spec, message in cases:
         with pytest.raises(SweepError, match=message):

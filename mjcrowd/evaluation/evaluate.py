@@ -18,7 +18,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from mjcrowd.atomic import atomic_write_text
-from mjcrowd.config import SPLIT_SEED_START, SPLIT_SIZE, EnvConfig
+from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START, SPLIT_SIZE, EnvConfig
 from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.metrics import EpisodeRecord, summarize
 from mjcrowd.evaluation.rollout import run_episode
@@ -32,6 +32,15 @@ class EvalSpec:
     policy: str
     policy_kwargs: dict
     env_kwargs: dict
+    # What produced the files (mjcrowd.identity): filled in from the policy
+    # and its checkpoint file when not given.
+    identity: dict | None = None
+
+    def __post_init__(self) -> None:
+        if self.identity is None:
+            from mjcrowd.identity import run_identity
+
+            object.__setattr__(self, "identity", run_identity(self.policy, self.policy_kwargs))
 
     def to_json(self) -> dict:
         # Through JSON and back: nested configs (a rung's RandomisationConfig,
@@ -58,6 +67,9 @@ def case_seeds(split: str | None, cases: int, seed_start: int | None = None) -> 
         seed_start = SPLIT_SEED_START[split]
     if seed_start < 0:
         raise ValueError(f"seed_start must be >= 0, got {seed_start}")
+    if seed_start + cases - 1 > MAX_CASE_SEED:
+        raise ValueError(f"seed_start {seed_start} with {cases} cases reaches seed {seed_start + cases - 1}; "
+                         f"case seeds go up to {MAX_CASE_SEED}")
     return list(range(seed_start, seed_start + cases))
 
 

@@ -32,23 +32,12 @@ from mjcrowd.evaluation.evaluate import EvalSpec, evaluate
 from mjcrowd.evaluation.metrics import EpisodeRecord
 from mjcrowd.evaluation.statistics import paired_records
 from mjcrowd.perception.metrics import TOTALS, summarise
-from mjcrowd.policies import make_policy
+from mjcrowd.policies.footprint import policy_footprint  # noqa: F401  (re-exported: the ladder's rule)
 from mjcrowd.rungs import LADDER, Rung, factor_rungs, for_policy
 
 LADDER_FILE = "ladder.json"
 OUTPUT_FILES = (LADDER_FILE, "ladder.txt", "ladder.png")
 PERCEPTION_KEYS = ("recall", "position_rmse", "velocity_rmse", "id_switches", "false_tracks")
-
-
-def policy_footprint(policy: str, policy_kwargs: dict, footprint: bool | None = None) -> tuple[bool, str]:
-    """Whether the policy's rungs use the true footprint, and why."""
-    if footprint is not None:
-        return footprint, "forced on (--footprint)" if footprint else "forced off (--no-footprint)"
-    built = make_policy(policy, **policy_kwargs)
-    trained = getattr(built, "trained_footprint", None)
-    if trained is None:
-        return True, "the true radius from holonomic+footprint on (not a trained policy)"
-    return trained, f"the checkpoint's {built.trained_radius:.3f} m radius"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,6 +103,7 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
     out = None
     if out_dir is not None:
         out = run_dir.usable_dir(out_dir)
+        _check_ladder_file(out, _ladder_identity(policy, specs, planned, mode, env_kwargs), overwrite)
         runs = [(out / name, spec.to_json(), seeds) for name, spec in specs.items()]
         if run_dir.check(runs, overwrite):
             for name in OUTPUT_FILES:  # the old table must not outlive its runs
@@ -150,6 +140,7 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
         "mode": mode,
         "policy": policy,
         "policy_kwargs": policy_kwargs,
+        "identity": next(iter(specs.values())).identity,
         "env_kwargs": env_kwargs,
         "humans": env_kwargs.get("n_humans", 5),
         "robot_visible": bool(env_kwargs.get("robot_visible", False)),
@@ -167,6 +158,37 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
         if len(siblings) > 1:
             plot_ladder(siblings, out.parent / "ladder.png")
     return payload, table
+
+
+def _ladder_identity(policy: str, specs: dict, planned, mode: str, env_kwargs: dict) -> dict:
+    """What makes two ladders the same ladder: mode, rungs, policy (with its
+    identity) and env. The seeds are the rung runs' to check (more cases resume)."""
+    first = next(iter(specs.values()))
+    return json.loads(json.dumps({"mode": mode, "rungs": [p.preset.name for p in planned], "policy": policy,
+                                  "policy_kwargs": first.policy_kwargs, "identity": first.identity,
+                                  "env_kwargs": env_kwargs}))
+
+
+def _check_ladder_file(out: Path, identity: dict, overwrite: bool) -> None:
+    """Refuse an OUT whose ladder.json is another ladder's (other rungs, mode,
+    policy or cases), unless ``overwrite``: its table must not be replaced
+    silently. A ladder.json that cannot be read is refused too."""
+    path = out / LADDER_FILE
+    if overwrite or not path.exists():
+        return
+    try:
+        payload = json.loads(path.read_text())
+        here = {"mode": payload["mode"], "rungs": [row["name"] for row in payload["rungs"]],
+                "policy": payload["policy"], "policy_kwargs": payload["policy_kwargs"],
+                "identity": payload.get("identity"), "env_kwargs": payload["env_kwargs"]}
+    except (OSError, ValueError, KeyError, TypeError):
+        raise run_dir.RunDirError(f"{path} is not a ladder this version can read; pass --overwrite to replace it, "
+                                  f"or choose another --out") from None
+    if here == identity:
+        return
+    differences = [f"{key}: {here[key]!r} here, {identity[key]!r} asked" for key in identity if here[key] != identity[key]]
+    raise run_dir.RunDirError(f"{out} holds another run, another ladder ({'; '.join(differences)[:600]}); pass --overwrite to "
+                              f"replace it, or choose another --out")
 
 
 def factors_ladder(factors) -> tuple[Rung, ...]:

@@ -78,6 +78,7 @@ from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.evaluate import EvalSpec, play, write_summary
 from mjcrowd.evaluation.metrics import OUTCOMES, EpisodeRecord
 from mjcrowd.evaluation.statistics import format_rate, rate_interval
+from mjcrowd.registry import slug
 
 SWEEP_FILE = "sweep.json"
 TABLE_FILE = "sweep.csv"
@@ -165,38 +166,18 @@ def _token(key: str, value) -> str:
         return flag if value else f"no-{flag}"
     if isinstance(value, (int, float)):
         return f"{flag}{value}"
-    return str(value)
+    return slug(str(value))  # an import path's ':' cannot name a directory
 
 
-def _argv(flags: dict, options: dict, where: str) -> list[str]:
-    """`mjcrowd eval` arguments from a cell's flags (TOML values)."""
-    argv = []
+def _check_cell_flags(flags: dict, where: str) -> None:
+    """A cell's keys: the request model's flags, less the sweep's own."""
     for key, value in flags.items():
-        flag = "--" + key.replace("_", "-")
         if key.replace("-", "_") in _SWEEP_FLAGS:
             raise SweepError(f"{where}: {key!r} is set by the sweep (mjcrowd sweep --{key}), not by a cell")
-        if isinstance(value, bool):
-            negative = "--no-" + flag[2:]
-            if value:
-                argv.append(flag)
-            elif negative in options:
-                argv.append(negative)
-            elif flag not in options:
-                argv.append(flag)  # unknown: let the parser name it
-        elif isinstance(value, (int, float, str)):
-            argv += [flag, str(value)]
-        else:
+        if not isinstance(value, (bool, int, float, str)) and not (
+                isinstance(value, list) and key.replace("-", "_") == "policy_arg"):
             raise SweepError(f"{where}: {key!r} must be a string, number or boolean, got {value!r} "
                              "(lists go in [grid])")
-    return argv
-
-
-def _eval_options() -> dict:
-    from mjcrowd.cli import build_parser
-
-    parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a.choices, dict) and "eval" in a.choices)
-    return sub.choices["eval"]._option_string_actions
 
 
 def grid_product(spec: dict, where: str, shared_key: str, tables_key: str,
@@ -256,7 +237,7 @@ def expand(spec: dict, where: str = "sweep") -> list[tuple[str, dict]]:
 def make_sweep(spec: dict, source: str = "sweep") -> Sweep:
     """A sweep from a parsed TOML spec; every cell's arguments are checked as
     ``mjcrowd eval`` checks them (and its policy built once), before any Ray."""
-    from mjcrowd.cli import eval_request, parse_eval_args
+    from mjcrowd.evaluation.request import argv_of, build_request
 
     chunk = spec.get("chunk", DEFAULT_CHUNK)
     if not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1:
@@ -264,16 +245,16 @@ def make_sweep(spec: dict, source: str = "sweep") -> Sweep:
     out = spec.get("out")
     if out is not None and not isinstance(out, str):
         raise SweepError(f"{source}: out must be a string, got {out!r}")
-    options = _eval_options()
     cells = []
     for name, flags in expand(spec, source):
-        argv = _argv(flags, options, f"{source}, cell {name}")
+        _check_cell_flags(flags, f"{source}, cell {name}")
+        argv = argv_of(flags)
         try:
-            spec_, seeds = eval_request(parse_eval_args(argv))
-            spec_.check()
+            request = build_request(flags)
+            request.spec.check()
         except ValueError as error:
             raise SweepError(f"{source}, cell {name} (mjcrowd eval {' '.join(argv)}): {error}") from None
-        cells.append(Cell(name, tuple(argv), spec_, tuple(seeds)))
+        cells.append(Cell(name, tuple(argv), request.spec, request.seeds))
     return Sweep(tuple(cells), chunk, source, out)
 
 

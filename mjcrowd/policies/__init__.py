@@ -3,14 +3,20 @@
 ``make_policy("sh-sacgnn", checkpoint="runs/x/best.pt")``; ``make_policy("sarl", n_humans=5)``
 and ``make_policy("rgl", n_humans=10)`` for CrowdNav's value-based planners. The SACGNN
 family takes ``rule`` and ``turn_cost`` (``mjcrowd.policies.decision_rules``); a shipped
-checkpoint's default is its manifest entry's ``deploy_rule``."""
+checkpoint's default is its manifest entry's ``deploy_rule``.
+
+Any other policy comes by name through ``POLICY_REGISTRY``
+(``mjcrowd.registry``): ``make_policy("mypkg.planner:MyPlanner", gain=2.0)``,
+or the name an installed package registers in the entry-point group
+``mjcrowd.policies``."""
 
 from __future__ import annotations
 
-from mjcrowd.policies.base import Policy
+from mjcrowd.policies.base import Policy, check_policy_object
 from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
+from mjcrowd.registry import Registry, distribution_of
 
 SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn")
 # CrowdNav's value-based planners (mjcrowd.policies.value_policy).
@@ -64,10 +70,34 @@ POLICIES = {
 }
 
 
+POLICY_REGISTRY = Registry("policy", "mjcrowd.policies", POLICIES)
+
+
 def make_policy(name: str, **kwargs) -> Policy:
-    if name not in POLICIES:
-        raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(sorted(POLICIES))}")
-    return POLICIES[name](**kwargs)
+    """The policy ``name`` stands for (built-in, ``module:attr`` or entry point), built with ``kwargs``."""
+    factory = POLICY_REGISTRY.resolve(name)
+    if POLICY_REGISTRY.is_builtin(name):
+        return factory(**kwargs)
+    try:
+        policy = factory(**kwargs)
+    except TypeError as error:  # the usual mistake: an argument the policy does not take
+        raise ValueError(f"policy {name!r} cannot be built with {kwargs or 'no arguments'}: {error}") from None
+    try:
+        check_policy_object(policy, f"policy {name!r}")
+    except TypeError as error:
+        raise ValueError(str(error)) from None
+    return policy
 
 
-__all__ = ["POLICIES", "Policy", "SACGNN_FAMILY", "TRAINED", "VALUE_BASED", "make_policy"]
+def policy_source(name: str) -> dict:
+    """Where a policy name comes from, for a run's identity (spec.json):
+    ``{"source": "builtin"}``, or the import path it resolves to and, where an
+    installed distribution provides it, that distribution and its version."""
+    source = POLICY_REGISTRY.source(name)
+    if source == "builtin":
+        return {"source": source}
+    target = POLICY_REGISTRY.target_path(name)
+    return {"source": source, "import": target, **(distribution_of(target) or {})}
+
+
+__all__ = ["POLICIES", "POLICY_REGISTRY", "Policy", "policy_source", "SACGNN_FAMILY", "TRAINED", "VALUE_BASED", "make_policy"]

@@ -16,7 +16,40 @@ from mjcrowd.env.observation import POS_X, POS_Y, RADIUS, VEL_X, VEL_Y
 
 
 class Policy(abc.ABC):
+    """What every tool of mjcrowd calls: ``reset(rng)`` and ``act(observation)``.
+
+    A policy need not subclass this: any object with these two methods plays
+    (``mjcrowd eval --policy mypkg.mod:MyPolicy``). The attributes below are
+    optional; the tools read them through ``policy_attribute``, which falls
+    back to these defaults, so a plain class that declares none still runs
+    through every command (docs/custom-policy.md).
+
+    The action is always the next position point (Δx, Δy). That is the
+    paper's interface, and the tracking layer that turns next points into
+    wheel commands on the physical rungs is part of what the ladder measures,
+    so a policy cannot bypass it with (v, ω) or wheel commands.
+    """
+
     name: str = "policy"
+    """Display name in tables and progress bars."""
+
+    trained_radius: float | None = None
+    """The robot body radius (m) the policy was trained with; None for a
+    policy that was not trained (it plays at the radius the env gives it)."""
+
+    trained_footprint: bool | None = None
+    """Whether it was trained at the chassis's circumscribed radius (the
+    ``footprint`` factor). None: not trained, so the ladder's footprint rungs
+    give it the true radius; True/False: the rungs keep the radius it knows."""
+
+    reads_humans_mask: bool = False
+    """Whether it honours ``observation["humans_mask"]``. One that does not
+    sees an empty slot as a far human at rest (``EMPTY_SLOT_POSITION``),
+    which only happens on rungs with perception."""
+
+    last_decision: dict | None = None
+    """After ``act``: what the decision looked at (e.g. ``attention``,
+    ``samples``), for the paper-style figures; None where it keeps nothing."""
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start of an episode; stochastic policies draw from ``rng`` only."""
@@ -24,6 +57,25 @@ class Policy(abc.ABC):
     @abc.abstractmethod
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The displacement (2,) in metres for this control step."""
+
+
+# The optional attributes above, by name: what a policy that declares none has.
+OPTIONAL_ATTRIBUTES = ("name", "trained_radius", "trained_footprint", "reads_humans_mask", "last_decision")
+
+
+def policy_attribute(policy, name: str):
+    """An optional ``Policy`` attribute of any policy object, or its default."""
+    if name not in OPTIONAL_ATTRIBUTES:
+        raise AttributeError(f"{name!r} is not an optional Policy attribute ({', '.join(OPTIONAL_ATTRIBUTES)})")
+    return getattr(policy, name, getattr(Policy, name))
+
+
+def check_policy_object(policy, source: str) -> None:
+    """Refuse an object that cannot play: it needs callable ``reset`` and ``act``."""
+    missing = [m for m in ("reset", "act") if not callable(getattr(policy, m, None))]
+    if missing:
+        raise TypeError(f"{source} built {type(policy).__name__!r}, which has no {' or '.join(missing)} method; "
+                        f"a policy needs reset(rng) and act(observation) (mjcrowd.policies.base.Policy)")
 
 
 def latest_states(observation: dict[str, np.ndarray]):

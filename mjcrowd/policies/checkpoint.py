@@ -57,6 +57,8 @@ def save_checkpoint(path: str | Path, payload: dict, format: str = FORMAT) -> No
 
 
 def _read(path: Path, map_location="cpu"):
+    if path.is_dir():
+        raise CheckpointError(f"checkpoint {path} is a directory, not a checkpoint file")
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
@@ -87,6 +89,16 @@ def load_checkpoint(path: str | Path, map_location="cpu", expected_format: str =
     return payload
 
 
+def checkpoint_env(path: str | Path) -> dict:
+    """The EnvConfig keyword arguments a checkpoint (of either family) was
+    trained with: its header, read without building a network."""
+    payload = _read(Path(path))
+    if not isinstance(payload, dict) or not str(payload.get("format", "")).startswith("mjcrowd-"):
+        raise CheckpointError(f"{path} is not an mjcrowd checkpoint (no mjcrowd format record)")
+    env = payload.get("env", {})
+    return env if isinstance(env, dict) else {}
+
+
 def checkpoint_format(path: str | Path) -> str | None:
     """The ``format`` a checkpoint file declares (None where it declares none);
     a missing or corrupt file raises ``CheckpointError`` as ``load_checkpoint``."""
@@ -107,7 +119,10 @@ def _load_failure_reason(error: Exception) -> str:
     text = str(error).replace("WeightsUnpickler error:", "\n")
     sentences = (s.strip() for line in text.splitlines() for s in re.split(r"(?<=\.)\s+", line))
     reason = next((s for s in sentences if s and not _ADVICE.search(s)), None)
-    return reason or f"{type(error).__name__} (an empty or truncated file?)"
+    # Bare codes ("101", "[Errno 22] Invalid argument") say nothing to a user.
+    if reason is None or not re.search(r"[A-Za-z]{3,}", reason) or reason.startswith("[Errno"):
+        return f"not a torch checkpoint, or truncated ({type(error).__name__}: {reason or 'no message'})"
+    return reason
 
 
 def load_model(path: str | Path, map_location="cpu"):

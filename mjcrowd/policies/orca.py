@@ -19,6 +19,7 @@ class OrcaPolicy(Policy):
     """
 
     name = "orca"
+    reads_humans_mask = True
 
     def __init__(self, safety_space: float = 0.0, dt: float = CONTROL_DT, config: OrcaConfig | None = None) -> None:
         base = config or OrcaConfig()

@@ -33,6 +33,8 @@ class SacgnnPolicy(Policy):
     penalised ones it chose by); its ``action`` is the one returned.
     """
 
+    reads_humans_mask = True
+
     def __init__(
         self,
         checkpoint: str | Path,

@@ -12,6 +12,7 @@ from mjcrowd.policies.base import Policy, latest_states
 
 class StraightToGoalPolicy(Policy):
     name = "straight"
+    reads_humans_mask = True
 
     def __init__(self, dt: float = CONTROL_DT) -> None:
         self.dt = dt

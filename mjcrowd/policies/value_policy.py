@@ -105,6 +105,8 @@ class ValuePolicy(Policy):
     exactly 0 on masked humans) and the returned ``action``.
     """
 
+    reads_humans_mask = True
+
     def __init__(self, checkpoint: str | Path, expected_variant: str | None = None, depth: int | None = None,
                  width: int | None = None, numerics: str | Numerics = numerics_module.DEFAULT) -> None:
         self.model, payload = load_value_model(checkpoint, expected_variant)
