@@ -1,0 +1,1 @@
+"""Example policies for mjcrowd (see docs/custom-policy.md)."""
