@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import multiprocessing
+import signal
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -94,6 +95,13 @@ def _init_worker(spec: EvalSpec) -> None:
     _worker["policy"] = make_policy(spec.policy, **spec.policy_kwargs)
     _one_torch_thread()  # a policy that imported torch just now (a Ray worker's first task)
     _worker["spec"] = spec.to_json()
+
+
+def _init_pool_worker(spec: EvalSpec) -> None:
+    # Ctrl-C is the parent's to handle (it stops the pool): a worker that took
+    # it too would print its own traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _init_worker(spec)
 
 
 def _make_env(spec: EvalSpec):
@@ -184,6 +192,6 @@ def _map(spec: EvalSpec, tasks, workers: int):
         return
     # Fork keeps start-up cheap; every worker builds its own env and policy.
     context = multiprocessing.get_context("fork")
-    with context.Pool(workers, initializer=_init_worker, initargs=(spec,)) as pool:
+    with context.Pool(workers, initializer=_init_pool_worker, initargs=(spec,)) as pool:
         chunk = max(1, min(8, len(tasks) // (4 * workers)))
         yield from pool.imap_unordered(_run_case, tasks, chunksize=chunk)

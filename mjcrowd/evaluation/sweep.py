@@ -298,7 +298,9 @@ def ray_session(cpus: int | None = None, address: str | None = None) -> Iterator
             raise ValueError("--cpus sizes a local Ray instance; a cluster (--address) has the CPUs its nodes have")
         ray.init(address=address, **quiet)
     else:
-        ray.init(num_cpus=cpus or os.cpu_count() or 1, include_dashboard=False,
+        # "local": a new instance even where `ray start` (or another test's
+        # cluster) runs on this machine, which ray.init() would join instead.
+        ray.init(address="local", num_cpus=cpus or os.cpu_count() or 1, include_dashboard=False,
                  object_store_memory=256 * 1024 ** 2, **quiet)
     try:
         yield ray

@@ -119,10 +119,12 @@ def _load_failure_reason(error: Exception) -> str:
     text = str(error).replace("WeightsUnpickler error:", "\n")
     sentences = (s.strip() for line in text.splitlines() for s in re.split(r"(?<=\.)\s+", line))
     reason = next((s for s in sentences if s and not _ADVICE.search(s)), None)
-    # Bare codes ("101", "[Errno 22] Invalid argument") say nothing to a user.
-    if reason is None or not re.search(r"[A-Za-z]{3,}", reason) or reason.startswith("[Errno"):
-        return f"not a torch checkpoint, or truncated ({type(error).__name__}: {reason or 'no message'})"
-    return reason
+    # A refused pickle GLOBAL is a reason in itself; the rest ("101",
+    # "[Errno 22] Invalid argument", "Unsupported operand 0") say nothing to a
+    # user without the likely cause in front of them.
+    if reason is not None and "GLOBAL" in reason:
+        return reason
+    return f"not a torch checkpoint file, or one cut short ({type(error).__name__}: {reason or 'no message'})"
 
 
 def load_model(path: str | Path, map_location="cpu"):
