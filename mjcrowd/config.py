@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 
+from typing import Any
+
+from mjcrowd.humans.base import CROWDS
 from mjcrowd.perception.config import PerceptionConfig, whole_periods
-from mjcrowd.robots.scout_mini.constants import CIRCUMSCRIBED_RADIUS
-from mjcrowd.robots.scout_mini.tracking import TrackingConfig
+from mjcrowd.robots import DEFAULT_ROBOT, RobotSpec, robot_spec
+from mjcrowd.validation import MAX_EPISODE_STEPS
+from mjcrowd.validation import check_ranges as _check_ranges
 from mjcrowd.validation import choice as _choice
 from mjcrowd.validation import non_negative as _non_negative
 from mjcrowd.validation import positive as _positive
@@ -191,6 +195,8 @@ class RandomisationConfig:
         _range("human_force_scale", self.human_force_scale, strict=True)
 
 
+# The built-in worlds (mjcrowd.worlds.WORLDS, the world registry, resolves
+# these and user worlds alike); the CLI offers these as choices.
 WORLDS = ("holonomic", "unicycle", "mujoco")
 # Worlds without contact physics: the robot is a disc that moves by a rule.
 KINEMATIC_WORLDS = ("holonomic", "unicycle")
@@ -219,6 +225,11 @@ class EnvConfig:
     n_humans: int = 5
     scenario: str = "circle_crossing"
     world: str = "holonomic"
+    # The robot (mjcrowd.robots.ROBOTS): a built-in name, "package.module:attr"
+    # or an entry point of mjcrowd.robots, giving a RobotSpec.
+    robot_model: str = DEFAULT_ROBOT
+    # How the humans move (mjcrowd.humans.base.CROWDS), resolved like robot_model.
+    crowd: str = "orca"
     robot_visible: bool = False
     # Which reward, and its weights (only the chosen one's are used).
     reward: str = "paper"
@@ -234,10 +245,11 @@ class EnvConfig:
     orca: OrcaConfig = OrcaConfig()
     circle_radius: float = ScenarioConfig.circle_radius
     square_width: float = ScenarioConfig.square_width
-    # Unicycle and physical worlds: the PID tracking layer of the robot.
-    tracking: TrackingConfig = TrackingConfig()
-    # Ladder holonomic+footprint: the robot's body is the SCOUT MINI chassis's
-    # circumscribed disc (CIRCUMSCRIBED_RADIUS, ≈ 0.42 m) instead of robot.radius,
+    # Unicycle and physical worlds: the tracking layer of the robot; None (the
+    # default) is the robot's own (RobotSpec.tracking), set here on construction.
+    tracking: Any = None
+    # Ladder holonomic+footprint: the robot's body is its chassis's
+    # circumscribed disc (RobotSpec.footprint_radius; the SCOUT MINI's ≈ 0.42 m) instead of robot.radius,
     # wherever the body matters: the observation's r, the humans' ORCA, the
     # disc collision check and the discomfort gap (robot_body_radius). Not in
     # scenario generation (the same cases) nor the success tolerance (within
@@ -260,13 +272,19 @@ class EnvConfig:
     observation_delay: float = 0.0
 
     def __post_init__(self) -> None:
-        _choice("world", self.world, WORLDS)
+        self._check_world()
+        robot = self.robot_spec
+        CROWDS.source(self.crowd)  # a name that resolves to nothing fails here, naming the choices
+        if self.tracking is None:
+            object.__setattr__(self, "tracking", robot.tracking)
         _choice("collision_source", self.collision_source, COLLISION_SOURCES)
         _require(
             self.world not in KINEMATIC_WORLDS or self.collision_source in ("auto", "disc"),
             f"collision_source {self.collision_source!r} needs a physical world; the {self.world} world has no contacts",
         )
-        _require(isinstance(self.tracking, TrackingConfig), "tracking must be a mjcrowd.robots.scout_mini.TrackingConfig")
+        tracking_type = type(robot.tracking)
+        _require(isinstance(self.tracking, tracking_type),
+                 f"tracking must be a {tracking_type.__module__}.{tracking_type.__name__} (robot {self.robot_model!r}'s)")
         _choice("reward", self.reward, REWARDS)
         _require(isinstance(self.paper_reward, PaperReward), "paper_reward must be a mjcrowd.config.PaperReward")
         _require(isinstance(self.crowdnav_reward, CrowdNavReward),
@@ -303,9 +321,28 @@ class EnvConfig:
         if self.perception is not None:
             self.perception.lidar.scans_per(self.dt)  # whole scans per control step
         _non_negative("observation_delay", self.observation_delay)
+        self._check_bounds()
         whole_periods(self.observation_delay, self.scan_period, "observation_delay")
         # Builds (and so validates) the scenario part now, not at first reset.
         self.scenario_config()
+
+    def _check_world(self) -> None:
+        if self.world in WORLDS:
+            return
+        from mjcrowd.worlds import WORLDS as WORLD_REGISTRY  # the worlds import this module
+
+        WORLD_REGISTRY.source(self.world)
+
+    def _check_bounds(self) -> None:
+        """Every scalar within its documented range (validation.ENV_RANGES),
+        then the episode's length: at most MAX_EPISODE_STEPS control steps,
+        and no delay longer than the episode."""
+        _check_ranges(self)
+        _require(self.time_limit / self.dt <= MAX_EPISODE_STEPS,
+                 f"time_limit / dt must be at most {MAX_EPISODE_STEPS} control steps per episode, got "
+                 f"{self.time_limit:g} s / {self.dt:g} s = {self.time_limit / self.dt:.3g} steps")
+        _require(self.observation_delay <= self.time_limit,
+                 f"observation_delay must be at most time_limit ({self.time_limit:g} s), got {self.observation_delay:g} s")
 
     def scenario_config(self) -> ScenarioConfig:
         return ScenarioConfig(
@@ -324,10 +361,15 @@ class EnvConfig:
     @property
     def robot_body_radius(self) -> float:
         """m, the robot's disc for collisions, discomfort, ORCA and the
-        observation: the chassis's circumscribed radius with ``footprint``,
-        else ``robot.radius``. Scenario placement and the success tolerance
-        keep ``robot.radius``."""
-        return CIRCUMSCRIBED_RADIUS if self.footprint else self.robot.radius
+        observation: the chassis's circumscribed radius with ``footprint``
+        (``RobotSpec.footprint_radius``), else ``robot.radius``. Scenario
+        placement and the success tolerance keep ``robot.radius``."""
+        return self.robot_spec.footprint_radius if self.footprint else self.robot.radius
+
+    @property
+    def robot_spec(self) -> RobotSpec:
+        """The ``RobotSpec`` that ``robot_model`` names."""
+        return robot_spec(self.robot_model)
 
     @property
     def scan_period(self) -> float:

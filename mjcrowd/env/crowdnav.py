@@ -14,9 +14,30 @@ from mjcrowd.env.observation import VECTOR_SIZE
 from mjcrowd.env.perceived import Sensing
 from mjcrowd.env.rewards import reward_terms
 from mjcrowd.geometry import distance
-from mjcrowd.humans.orca import OrcaCrowd
+from mjcrowd.humans.base import crowd_rng, has_tick_hook, make_crowd
 from mjcrowd.scenarios import Scenario, make_scenario
 from mjcrowd.worlds import make_world
+
+
+# What reset(options=...) understands: a hand-made case, or a case seed.
+RESET_OPTIONS = ("case_seed", "scenario")
+
+
+def _checked_options(options) -> dict:
+    """``reset``'s options, refused when a key is unknown (a typo would
+    otherwise play a random case) or a case seed is not an integer."""
+    options = {} if options is None else options
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict, got {type(options).__name__}")
+    unknown = sorted(str(key) for key in options if key not in RESET_OPTIONS)
+    if unknown:
+        raise ValueError(f"unknown reset option{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+                         f"the options are {', '.join(RESET_OPTIONS)}")
+    if "case_seed" in options:
+        case_seed = options["case_seed"]
+        if isinstance(case_seed, (bool, np.bool_)) or not isinstance(case_seed, (int, np.integer)):
+            raise ValueError(f"options['case_seed'] must be an integer, got {case_seed!r}")
+    return options
 
 
 class CrowdNavEnv(gym.Env):
@@ -55,8 +76,9 @@ class CrowdNavEnv(gym.Env):
     non-finite action raises ``ValueError``.
 
     ## Transition
-    Each step the humans' ORCA velocities are computed from the current state
-    (humans see each other, and the robot only if ``robot_visible``), then
+    Each step the humans' velocities are computed from the current state by
+    the crowd (``crowd``, ``mjcrowd.humans.base.Crowd``; ORCA by default:
+    humans see each other, and the robot only if ``robot_visible``), then
     the world advances Δt = 0.25 s: the holonomic world puts the robot on
     the point (V = ΔP/Δt); other worlds track it.
 
@@ -90,14 +112,16 @@ class CrowdNavEnv(gym.Env):
     ## Starting state
     ``reset(seed=s)`` plays the case drawn from seed ``s``: test case i is
     ``seed=1000 + i``, validation case i is ``seed=i``. ``options={"case_seed":
-    s}`` does the same without reseeding. ``reset()`` without either draws a
+    s}`` does the same without reseeding (an integer; numpy integers too). ``reset()`` without either draws a
     training case seed (>= 2000) from the env's generator.
     ``options={"scenario": mjcrowd.scenarios.Scenario(...)}`` plays a
-    hand-made case (its ``seed`` is only a label).
+    hand-made case (its ``seed`` is only a label). Any other option is
+    refused (``RESET_OPTIONS``).
 
     ## Arguments
     Keyword arguments are the fields of ``mjcrowd.config.EnvConfig``:
-    ``n_humans``, ``scenario``, ``world``, ``robot_visible``, ``reward``,
+    ``n_humans``, ``scenario``, ``world``, ``robot_model`` (``mjcrowd.robots``),
+    ``crowd`` (``mjcrowd.humans.base``), ``robot_visible``, ``reward``,
     ``time_limit``, ``history_len``, ``collision_check``, ``perception``,
     ``observation_delay`` and the agent/ORCA sub-configs. Rendering: ``render_mode="rgb_array"`` (MuJoCo world only; a
     ``ValueError`` otherwise) makes ``render()`` return the current state as
@@ -132,15 +156,9 @@ class CrowdNavEnv(gym.Env):
             }
         )
         self.world = make_world(config.world, config)
-        self.crowd = OrcaCrowd(
-            n_humans=n,
-            human_radius=config.human.radius,
-            human_v_pref=config.human.v_pref,
-            robot_radius=config.robot_body_radius,
-            robot_visible=config.robot_visible,
-            config=config.orca,
-            dt=config.dt,
-        )
+        self.crowd = make_crowd(config)
+        if has_tick_hook(self.crowd):
+            self._hook_crowd_ticks()
         self._collision_source = config.effective_collision_source
         self._sensing = Sensing(config, self.world)
         self._count_human_overlaps = events.HumanOverlapCounter(n)
@@ -162,8 +180,8 @@ class CrowdNavEnv(gym.Env):
     # -- gymnasium API -----------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options = _checked_options(options)
         super().reset(seed=seed)
-        options = options or {}
         if "scenario" in options:
             return self._start(self._checked_scenario(options["scenario"]))
         if "case_seed" in options:
@@ -180,6 +198,7 @@ class CrowdNavEnv(gym.Env):
         self._case_seed = scenario.seed
         self._human_goals = scenario.human_goals
         self._goal = scenario.robot_goal.copy()
+        self.crowd.reset(scenario, crowd_rng(scenario.seed))
         self._sensing.begin(scenario.seed)
         state = self.world.reset(scenario)
         self._sensing.started(state)
@@ -250,6 +269,18 @@ class CrowdNavEnv(gym.Env):
         if length > bound:
             displacement = displacement * (bound / length)
         return displacement
+
+    def _hook_crowd_ticks(self) -> None:
+        """A crowd with a per-tick hook (``Crowd.tick_velocities``) is asked
+        at every tick by a world that can (the MuJoCo world); elsewhere its
+        step velocities hold for the step, as the protocol says."""
+        if not hasattr(self.world, "human_tick"):
+            return
+
+        def tick(time, human_pos, human_vel, robot_pos, robot_vel):
+            return self.crowd.tick_velocities(time, human_pos, human_vel, self._human_goals, robot_pos, robot_vel)
+
+        self.world.human_tick = tick
 
     def _human_velocities(self, state) -> np.ndarray:
         return self.crowd.velocities(

@@ -209,7 +209,8 @@ class Sensing:
                 from mjcrowd.perception.lidar import MujocoLidar
 
                 scene = world.scene
-                self._lidar = MujocoLidar(scene.model, scene.data, perception.lidar, scene.robot_body_id)
+                self._lidar = MujocoLidar(scene.model, scene.data, perception.lidar, scene.robot_body_id,
+                                          robot=scene.robot)
         self.rng = np.random.default_rng(0)
         self._warming = False
         self._due = 0

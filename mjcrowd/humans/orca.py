@@ -14,6 +14,7 @@ import numpy as np
 import pyrvo
 
 from mjcrowd.config import CONTROL_DT, OrcaConfig
+from mjcrowd.humans.base import Crowd
 
 
 def preferred_velocity(position, goal) -> tuple[float, float]:
@@ -56,12 +57,27 @@ class RvoSolver:
         return [sim.get_agent_velocity(i).to_tuple() for i in range(n_out)]
 
 
-class OrcaCrowd:
-    """Each human's ORCA velocity for one control step.
+class OrcaCrowd(Crowd):
+    """Each human's ORCA velocity for one control step (the ``Crowd`` "orca").
 
     Humans see each other, and the robot only when ``robot_visible``. Every
     human steers towards its goal and keeps running ORCA after reaching it.
+    Deterministic and memoryless: ``reset`` has nothing to do, and the
+    velocities hold for the whole step (no per-tick hook).
     """
+
+    @classmethod
+    def from_env_config(cls, config) -> "OrcaCrowd":
+        """The crowd an ``EnvConfig`` asks for (the crowd registry's "orca")."""
+        return cls(
+            n_humans=config.n_humans,
+            human_radius=config.human.radius,
+            human_v_pref=config.human.v_pref,
+            robot_radius=config.robot_body_radius,
+            robot_visible=config.robot_visible,
+            config=config.orca,
+            dt=config.dt,
+        )
 
     def __init__(
         self,

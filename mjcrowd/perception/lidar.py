@@ -1,7 +1,7 @@
 """A simulated 2D LiDAR: one horizontal slice of a VLP-16-like scanner.
 
 The VLP-16 has no beam at 0° elevation (its nearest are ±1°), so the slice is
-an idealisation: a plane at ``mount_height`` above ``base_link``, swept over
+an idealisation: a plane at ``mount_height`` above the robot's root body, swept over
 360° in ``n_beams`` equal steps. Beam k points at ``heading - π + k·Δ``
 (Δ = 2π / n_beams): beam 0 looks backwards, so the seam of the sweep, where
 segmentation must wrap around, lies behind the robot.
@@ -41,16 +41,17 @@ class LidarConfig:
     # "Accuracy ±3 cm (typical)" read as one standard deviation: the
     # pessimistic reading (±3 cm as a 2σ bound would give 0.015 m).
     range_sigma: float = 0.03  # m
-    # Not found for the SCOUT MINI (DESIGN.md): 0.45 m above base_link puts
-    # the slice above every robot geom and through the humans' torsos.
-    mount_height: float = 0.45  # m
+    # m above the robot's root body; None (default): the robot's own sensor
+    # mount (RobotSpec.sensor_mount_height; the SCOUT MINI's 0.45 m).
+    mount_height: float | None = None
 
     def __post_init__(self) -> None:
         positive("scan_rate", self.scan_rate)
         positive("azimuth_step_deg", self.azimuth_step_deg)
         positive("max_range", self.max_range)
         non_negative("range_sigma", self.range_sigma)
-        non_negative("mount_height", self.mount_height)
+        if self.mount_height is not None:
+            non_negative("mount_height", self.mount_height)
         beams = 360.0 / self.azimuth_step_deg
         require(
             abs(beams - round(beams)) < 1e-6,
@@ -153,7 +154,9 @@ def scan_points(ranges: np.ndarray, origin: np.ndarray, heading: float, config: 
 class MujocoLidar:
     """The slice cast with ``mj_multiRay`` from a body of a compiled model.
 
-    The sensor sits ``mount_height`` above ``body_id``'s origin (along its z
+    The sensor sits ``mount_height`` above ``body_id``'s origin (the
+    config's, else the ``robot``'s sensor mount, by default the default
+    robot's; along its z
     axis) and its rays follow the body's full orientation, so a pitching
     chassis tilts the slice as on the robot. ``ranges`` are along the tilted
     rays; the 2D helpers (``scan_points``) treat them as planar, an error
@@ -187,6 +190,7 @@ class MujocoLidar:
         body_id: int,
         geom_groups: tuple[int, ...] | None = None,
         cull: bool = True,
+        robot=None,
     ) -> None:
         import mujoco  # here, not at module level: the kinematic worlds' perception does without it
 
@@ -196,7 +200,12 @@ class MujocoLidar:
         n = config.n_beams
         angles = config.beam_angles()
         self._local_directions = np.stack((np.cos(angles), np.sin(angles), np.zeros(n)), axis=1)
-        self._mount = np.array([0.0, 0.0, config.mount_height])
+        self.mount_height = config.mount_height
+        if self.mount_height is None:
+            from mjcrowd.robots import robot_spec
+
+            self.mount_height = (robot or robot_spec()).sensor_mount_height
+        self._mount = np.array([0.0, 0.0, self.mount_height])
         self._vec = np.empty((n, 3))
         self._pnt = np.empty(3)
         self._dist = np.empty(n)

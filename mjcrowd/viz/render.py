@@ -73,8 +73,10 @@ GOAL_FLAG_HEIGHT = 1.0
 TARGET_RGBA = (0.0, 0.85, 1.0, 1.0)
 TARGET_RADIUS = 0.07
 # The target is a pin: the robot covers its next point (0.25 m ahead, inside
-# the 0.6 m chassis), so the head floats above the robot's top (0.245 m).
-TARGET_HEIGHT = 0.4
+# the 0.6 m chassis), so the head floats this far above the robot's top
+# (RobotSpec.height; the SCOUT MINI's 0.245 m puts it at 0.4 m).
+TARGET_CLEARANCE = 0.155
+TARGET_HEIGHT = 0.4  # the pin's default height (an Overlay without a robot)
 # What the robot sees (perception on): one layer above the humans' heads
 # (1.79 m), where the top-down camera sees all of it, in the world frame as
 # the robot believes it (the pose estimate's error shifts it).
@@ -168,6 +170,7 @@ class Overlay:
     robot_color: Sequence = ROBOT_COLOR
     label: str = ""  # text stamped in the top-left corner, e.g. the time
     perceived: Perceived | None = None
+    target_height: float = TARGET_HEIGHT  # m; CrowdRenderer: the robot's top + TARGET_CLEARANCE
 
 
 class VideoRecorder:
@@ -374,7 +377,7 @@ class VideoRecorder:
                         overlay.robot_color, overlay.marks)
         if overlay.target is not None:
             tx, ty = (float(v) for v in overlay.target)
-            z = TARGET_HEIGHT
+            z = overlay.target_height
             self._geom(scene, sphere, (TARGET_RADIUS,) * 3, (tx, ty, z), TARGET_RGBA)
             self._geom(scene, cylinder, (0.012, z / 2, 0), (tx, ty, z / 2), TARGET_RGBA)
             if overlay.robot_position is not None:
@@ -512,6 +515,7 @@ class CrowdRenderer:
             target=None if target is None else np.array(target), robot_position=robot,
             human_colors=self._colors, label=f"t = {time:.2f} s{caption}",
             perceived=None if seen is None else Perceived.of(seen, humans, self._match_radius),
+            target_height=world.robot.height + TARGET_CLEARANCE,
         )
 
 

@@ -1,24 +1,29 @@
-"""World backends behind one interface (see ``base.World``)."""
+"""World backends behind one interface (see ``base.World``), and the world registry.
 
+``make_world(name, config)`` resolves ``name`` as every registry does
+(``mjcrowd.registry``): a built-in (``holonomic``, ``unicycle``, ``mujoco``),
+``"package.module:attr"`` or an entry point in the group ``mjcrowd.worlds``.
+The name stands for a factory that takes the ``EnvConfig`` and returns a ``World``.
+"""
+
+from mjcrowd.registry import Registry, RegistryError
 from mjcrowd.worlds.base import StepReport, World, WorldState
 
-__all__ = ["StepReport", "World", "WorldState", "make_world"]
+WORLDS = Registry("world", "mjcrowd.worlds", {
+    "holonomic": "mjcrowd.worlds.holonomic:HolonomicWorld",
+    "unicycle": "mjcrowd.worlds.unicycle:UnicycleWorld",
+    "mujoco": "mjcrowd.worlds.mujoco:MujocoWorld",
+})
+
+__all__ = ["StepReport", "WORLDS", "World", "WorldState", "make_world"]
 
 
 def make_world(name: str, config) -> World:
     """The world backend called ``name`` for an ``EnvConfig``."""
-    if name == "holonomic":
-        from mjcrowd.worlds.holonomic import HolonomicWorld
-
-        return HolonomicWorld(config)
-    if name == "unicycle":
-        from mjcrowd.worlds.unicycle import UnicycleWorld
-
-        return UnicycleWorld(config)
-    if name == "mujoco":
-        try:
-            from mjcrowd.worlds.mujoco import MujocoWorld
-        except ImportError as error:  # the physical world lands in issue 3
-            raise ValueError(f"world 'mujoco' is not available: {error}") from error
-        return MujocoWorld(config)
-    raise ValueError(f"unknown world {name!r}; choose one of holonomic, unicycle, mujoco")
+    try:
+        factory = WORLDS.resolve(name)
+    except RegistryError as error:
+        if WORLDS.is_builtin(name):  # e.g. mujoco missing from this install
+            raise ValueError(f"world {name!r} is not available: {error}") from error
+        raise
+    return factory(config)

@@ -1,14 +1,20 @@
-"""The physical world: a SCOUT-MINI-like skid-steer base among MJCF humans.
+"""The physical world: a robot (``EnvConfig.robot_model``; the SCOUT-MINI-like
+skid-steer base by default) among MJCF humans.
 
 Behind the same ``World`` interface as the holonomic world. One control step
 (``EnvConfig.dt`` = 0.25 s) is 125 physics steps of 2 ms (implicitfast):
 
 - the humans' velocity servos get their ORCA velocity once, at the start of
   the step (each is a 70 kg body on two slide joints; contacts can stop it);
-- the robot runs the PID tracking layer (``mjcrowd.robots.scout_mini.tracking``) at
+- the robot runs its drive controller (``RobotSpec.drive_controller``; the
+  SCOUT MINI's PID tracking layer, ``mjcrowd.robots.scout_mini.tracking``) at
   ``TrackingConfig.control_rate_hz`` (100 Hz: 25 ticks of 5 physics steps):
-  each tick turns (pose, measured twist, target = next point) into four
-  wheel speed targets, then ``mujoco.mj_step(model, data, 5)``.
+  each tick turns (pose, measured twist, target = next point) into its
+  actuator targets (the SCOUT MINI's four wheel speeds), then
+  ``mujoco.mj_step(model, data, 5)``;
+- a crowd with a per-tick hook (``mjcrowd.humans.base.Crowd.tick_velocities``,
+  set as ``human_tick`` by the env) re-sets the humans' servos at every tick
+  before the physics advances; ORCA has none.
 
 State is read from the physics: robot position and world-frame planar
 velocity from its free joint, heading = yaw of its orientation; humans from
@@ -71,7 +77,6 @@ import mujoco
 import numpy as np
 
 from mjcrowd.geometry import yaw_from_quat
-from mjcrowd.robots.scout_mini.tracking import TrackingController
 from mjcrowd.scenarios import Scenario
 from mjcrowd.worlds.base import StepReport, World, WorldState
 from mjcrowd.worlds.delay import actuation_delay_ticks, tracked_points
@@ -101,7 +106,9 @@ class MujocoWorld(World):
     Attributes for renderers and diagnostics: ``model`` and ``data`` (the
     ``mujoco.MjModel``/``MjData``), ``scene`` (named views, see
     ``mjcrowd.worlds.scene.CrowdScene``), ``camera_names``,
-    ``top_down_camera``, ``chase_camera``, ``controller``, ``tick_dt`` (s, one
+    ``top_down_camera``, ``chase_camera``, ``robot`` (the ``RobotSpec``),
+    ``controller`` (its drive controller), ``human_tick`` (the crowd's per-tick
+    hook or None), ``tick_dt`` (s, one
     control tick), ``target`` (the point being tracked), ``delay_ticks``
     (actuation delay in ticks), ``randomisation`` (the
     ``RandomisationConfig`` applied at each reset, or None; settable).
@@ -111,7 +118,8 @@ class MujocoWorld(World):
         self.config = config
         self.dt = float(config.dt)
         self.n_humans = n = config.n_humans
-        self.scene = scene = CrowdScene(n)
+        self.robot = robot = config.robot_spec
+        self.scene = scene = CrowdScene(n, robot)
         self.model, self.data = scene.model, scene.data
         self.camera_names = scene.camera_names
         self.top_down_camera = scene.top_down_camera
@@ -120,7 +128,10 @@ class MujocoWorld(World):
         self.tick_dt = float(tracking.dt)
         self.control_ticks = _whole(self.dt / tracking.dt, "control step / control tick (dt * control_rate_hz)")
         self.substeps = _whole(tracking.dt / scene.timestep, "control tick / physics timestep")
-        self.controller = TrackingController(tracking)
+        self.controller = robot.drive_controller(tracking)
+        # Per-tick human velocities: human_tick(time, human_pos, human_vel,
+        # robot_pos, robot_vel) -> (N, 2) or None (keep the step's); None = no hook.
+        self.human_tick: Callable | None = None
         self._robot_radius = float(config.robot_body_radius)
         self._human_radii = np.full(n, float(config.human.radius))
         self._reach = self._robot_radius + self._human_radii
@@ -193,7 +204,8 @@ class MujocoWorld(World):
         qvel_log[0] = qvel
         contact_log[0] = contacts
         robot_qpos, robot_qvel, wheel_ctrl = scene.robot_qpos, scene.robot_qvel, scene.wheel_ctrl
-        wheel_speeds = self.controller.wheel_speeds
+        wheel_speeds = self.controller.actuator_targets
+        human_tick, human_ctrl = self.human_tick, scene.human_ctrl
         mj_step, substeps = mujoco.mj_step, self.substeps
         cos, sin = math.cos, math.sin
         ticks = self.control_ticks
@@ -228,6 +240,11 @@ class MujocoWorld(World):
                     fraction = (tick - offset) / ticks
                     reference = (x0 + fraction * step_x, y0 + fraction * step_y)
                 wheel_ctrl[:] = wheel_speeds((x, y, yaw), (forward, yaw_rate), tracked, reference, speed)
+            if human_tick is not None:
+                velocities = human_tick((self._steps * ticks + tick - 1) * self.tick_dt, scene.human_positions(),
+                                        scene.human_velocities(), np.array([x, y]), np.array([vx, vy]))
+                if velocities is not None:
+                    human_ctrl[:] = velocities
             mj_step(model, data, substeps)
             qpos_log[tick] = qpos
             qvel_log[tick] = qvel

@@ -50,14 +50,16 @@ import mujoco
 import numpy as np
 
 from mjcrowd.config import RandomisationConfig
+from mjcrowd.robots import robot_spec
 
 # Stream key of the physics draw: np.random.default_rng([case_seed, this]).
 RANDOMISATION_STREAM = 0x52414E44  # "RAND"
 # The payload: a solid box (assumption: a 0.3 x 0.3 x 0.1 m load) resting on
-# the top plate, whose top is 0.165 m above base_link's origin (chassis
-# collision box: centre 0.096, half height 0.069; assets/scout_mini).
+# the robot's top plate (RobotSpec.payload_height above its root body).
 PAYLOAD_HALF_SIZE = (0.15, 0.15, 0.05)
-PAYLOAD_REST_HEIGHT = 0.165
+# The default robot's plate (the SCOUT MINI's 0.165 m), kept importable; the
+# physics uses the scene's robot.
+PAYLOAD_REST_HEIGHT = robot_spec().payload_height
 
 
 def randomisation_rng(case_seed: int) -> np.random.Generator:
@@ -159,6 +161,7 @@ class NominalPhysics:
         self.floor_geom = int(scene.floor_geom_id)
         self.wheel_geoms = np.asarray(scene.wheel_geom_ids)
         self.robot_body = int(scene.robot_body_id)
+        self.payload_height = float(scene.robot.payload_height)
         self.wheel_actuators = np.asarray(scene.wheel_actuator_ids)
         self.human_bodies = np.asarray(scene.human_body_ids)
         self.human_actuators = np.asarray(scene.human_actuator_ids)  # (N, 2)
@@ -204,7 +207,7 @@ def apply_physics(model: mujoco.MjModel, nominal: NominalPhysics, draw: PhysicsD
     body = nominal.robot_body
     if draw.payload_mass > 0.0:
         centre = np.array([draw.payload_offset[0], draw.payload_offset[1],
-                           PAYLOAD_REST_HEIGHT + PAYLOAD_HALF_SIZE[2]])
+                           nominal.payload_height + PAYLOAD_HALF_SIZE[2]])
         mass, ipos, inertia, iquat = merge_payload(
             float(values["body_mass"][body]), values["body_ipos"][body], values["body_inertia"][body],
             values["body_iquat"][body], draw.payload_mass, centre,

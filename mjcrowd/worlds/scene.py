@@ -1,4 +1,4 @@
-"""The physical scene: arena, SCOUT-MINI-like robot and N humans.
+"""The physical scene: arena, a robot (a ``RobotSpec``; the SCOUT MINI by default) and N humans.
 
 Composed with ``dm_control.mjcf`` from the Menagerie-style assets
 (``assets/arena/arena.xml``, ``assets/scout_mini/scout_mini.xml``,
@@ -10,9 +10,9 @@ Composed with ``dm_control.mjcf`` from the Menagerie-style assets
   straight down at the arena centre (orthographic, 12 m view height: ±6 m).
   This module adds the physics options (``TIMESTEP``, implicitfast) and frames
   the whole arena (``<statistic>``);
-- robot: ``scout_mini/``, its model's free joint replaced by one on the
-  attachment frame (the dm_control recipe); its ``chase`` camera is kept
-  (``scout_mini/chase``);
+- robot: ``<robot>/`` (``scout_mini/``), its model's free joint replaced by
+  one on the attachment frame (the dm_control recipe), so every robot has the
+  same free-joint layout; its cameras are kept (``scout_mini/chase``);
 - humans: ``human_<i>/``, attached at the origin, so their slide joints read
   world x and y; one contact sensor per human counts the contacts between
   that human and any geom of the robot.
@@ -39,21 +39,22 @@ from mjcrowd.geometry import yaw_from_quat
 from mjcrowd.palette import HUMAN_COLOURS
 from mjcrowd.humans import constants as human
 from mjcrowd.resources import ASSETS_DIR
-from mjcrowd.robots.scout_mini import constants as scout
+from mjcrowd.robots import RobotSpec, robot_spec
 
 TIMESTEP = 0.002  # s; 0.005 under-predicts skid-steer turning (DESIGN.md)
 ARENA_XML_PATH = ASSETS_DIR / "arena" / "arena.xml"
 # Facts of arena.xml, for code and tests (tests/test_assets.py checks them against the XML).
 FLOOR_FRICTION = 0.5
 FLOOR_GEOM = "floor"
-WHEEL_COLLISION_SUFFIX = "_collision"  # scout_mini.xml: <wheel>_collision, the sphere touching the floor
 ARENA_HALF_WIDTH = 6.0  # m, what the top_down camera covers around the centre
-
-ROBOT_MODEL = "scout_mini"  # the attached model's name: the prefix of its elements
+TOP_DOWN_CAMERA = "top_down"  # arena.xml's
+HOME_KEYFRAME = "home"  # the scene's keyframe (every robot model has one of this name too)
 ROBOT_ROOT_JOINT = "root"  # the free joint on the attachment frame
-TOP_DOWN_CAMERA = scout.TOP_DOWN_CAMERA
-CHASE_CAMERA = f"{ROBOT_MODEL}/{scout.CHASE_CAMERA}"
-HOME_KEYFRAME = scout.HOME_KEYFRAME
+
+# The default robot's names, kept importable (code uses the scene's ``robot``).
+_DEFAULT = robot_spec()
+ROBOT_MODEL = _DEFAULT.name
+CHASE_CAMERA = _DEFAULT.attached("chase")
 
 
 def human_model_name(index: int) -> str:
@@ -69,9 +70,9 @@ def _mjcf():
     return mjcf
 
 
-def robot_home_height() -> float:
-    """Root height of the robot resting on the floor (its ``home`` keyframe)."""
-    key = _mjcf().from_path(str(scout.XML_PATH)).find("key", scout.HOME_KEYFRAME)
+def robot_home_height(robot: RobotSpec = _DEFAULT) -> float:
+    """Root height of the robot resting on the floor (its home keyframe)."""
+    key = _mjcf().from_path(str(robot.mjcf)).find("key", robot.home_keyframe)
     return float(key.qpos[2])
 
 
@@ -89,16 +90,17 @@ def _arena():
     return arena
 
 
-def _robot():
-    robot = _mjcf().from_path(str(scout.XML_PATH))
-    assert robot.model == ROBOT_MODEL, robot.model
+def _robot(spec: RobotSpec):
+    robot = _mjcf().from_path(str(spec.mjcf))
+    if robot.model != spec.name:
+        raise ValueError(f"{spec.mjcf} is model {robot.model!r}, its RobotSpec says {spec.name!r}")
     # dm_control recipe: the free joint goes on the attachment frame; the
     # model's own keyframe would no longer match its qpos, the scene has one.
-    robot.find("joint", scout.ROOT_JOINT).remove()
-    robot.find("key", scout.HOME_KEYFRAME).remove()
+    robot.find("joint", spec.root_joint).remove()
+    robot.find("key", spec.home_keyframe).remove()
     # The frame's free joint then reads the root body's pose itself: its
     # position is the robot centre, its height the home keyframe's.
-    robot.find("body", scout.ROOT_BODY).pos = (0.0, 0.0, 0.0)
+    robot.find("body", spec.root_body).pos = (0.0, 0.0, 0.0)
     return robot
 
 
@@ -110,15 +112,17 @@ def _human(index: int):
     return body
 
 
-def build_mjcf(n_humans: int):
+def build_mjcf(n_humans: int, robot: RobotSpec = _DEFAULT):
     """The scene as a dm_control ``mjcf.RootElement`` (edit it, then compile)."""
     if not isinstance(n_humans, int) or n_humans < 0:
         raise ValueError(f"n_humans must be a non-negative integer, got {n_humans!r}")
     arena = _arena()
-    robot = _robot()
-    arena.worldbody.attach(robot).add("freejoint", name=ROBOT_ROOT_JOINT)
-    robot_body = robot.find("body", scout.ROOT_BODY)
-    home_qpos = [0.0, 0.0, robot_home_height(), 1.0, 0.0, 0.0, 0.0] + [0.0] * len(scout.WHEEL_JOINTS)
+    model = _robot(robot)
+    arena.worldbody.attach(model).add("freejoint", name=ROBOT_ROOT_JOINT)
+    robot_body = model.find("body", robot.root_body)
+    # The free joint's 7 values, then the robot's other joints at rest.
+    other_joints = sum(1 for joint in model.find_all("joint") if joint.tag != "freejoint")
+    home_qpos = [0.0, 0.0, robot_home_height(robot), 1.0, 0.0, 0.0, 0.0] + [0.0] * other_joints
     for index in range(n_humans):
         body = _human(index)
         arena.worldbody.attach(body)
@@ -132,14 +136,14 @@ def build_mjcf(n_humans: int):
 
 
 @functools.lru_cache(maxsize=None)
-def _compiled_xml(n_humans: int) -> tuple[str, tuple]:
-    """Composing with mjcf costs ~50 ms; the XML is cached per crowd size."""
-    arena = build_mjcf(n_humans)
+def _compiled_xml(n_humans: int, robot: RobotSpec) -> tuple[str, tuple]:
+    """Composing with mjcf costs ~50 ms; the XML is cached per crowd size and robot."""
+    arena = build_mjcf(n_humans, robot)
     return arena.to_xml_string(), tuple(arena.get_assets().items())
 
 
-def build_model(n_humans: int) -> mujoco.MjModel:
-    xml, assets = _compiled_xml(n_humans)
+def build_model(n_humans: int, robot: RobotSpec = _DEFAULT) -> mujoco.MjModel:
+    xml, assets = _compiled_xml(n_humans, robot)
     return mujoco.MjModel.from_xml_string(xml, dict(assets))
 
 
@@ -156,41 +160,46 @@ class CrowdScene:
 
     Views (numpy arrays sharing ``data``'s memory, valid for its lifetime):
     ``robot_qpos`` (7: x, y, z, qw, qx, qy, qz), ``robot_qvel`` (6: world
-    linear velocity, body-frame angular velocity), ``wheel_qvel`` (4),
-    ``wheel_ctrl`` (4), ``human_qpos``/``human_qvel``/``human_ctrl`` (N, 2),
+    linear velocity, body-frame angular velocity), ``wheel_qvel`` and
+    ``wheel_ctrl`` (one per drive actuator of the robot: the SCOUT MINI's 4
+    wheels), ``human_qpos``/``human_qvel``/``human_ctrl`` (N, 2),
     ``human_contacts`` (N,: contacts found between human i and the robot,
     as of the latest physics step).
     """
 
-    def __init__(self, n_humans: int) -> None:
+    def __init__(self, n_humans: int, robot: RobotSpec = _DEFAULT) -> None:
         self.n_humans = n_humans
-        self.model = model = build_model(n_humans)
+        self.robot = robot
+        self.model = model = build_model(n_humans, robot)
         self.data = data = mujoco.MjData(model)
         self.timestep = float(model.opt.timestep)
         self.home_key = model.key(HOME_KEYFRAME).id
         self.robot_home_height = float(model.key_qpos[self.home_key][2])
-        self.camera_names = (TOP_DOWN_CAMERA, CHASE_CAMERA)
+        self.camera_names = (TOP_DOWN_CAMERA, *(robot.attached(name) for name in robot.cameras))
         self.top_down_camera = TOP_DOWN_CAMERA
-        self.chase_camera = CHASE_CAMERA
+        # The robot's first camera follows it (the SCOUT MINI's "chase").
+        self.chase_camera = robot.attached(robot.cameras[0]) if robot.cameras else None
 
         # The attachment frame compiles to a body ("scout_mini/") holding the
         # free joint, with the robot's root body at its origin; find the joint
         # through the root body rather than by dm_control's naming of it.
-        self.robot_body_id = model.body(f"{ROBOT_MODEL}/{scout.ROOT_BODY}").id
+        root_body = robot.attached(robot.root_body)
+        self.robot_body_id = model.body(root_body).id
         frame_body = int(model.body_rootid[self.robot_body_id])
         free = model.jnt_type[model.body_jntadr[frame_body]] == mujoco.mjtJoint.mjJNT_FREE
         if model.body_jntnum[frame_body] != 1 or not free:
-            raise RuntimeError(f"{ROBOT_MODEL}/{scout.ROOT_BODY} is not carried by a single free joint")
+            raise RuntimeError(f"{root_body} is not carried by a single free joint")
         body_pos, body_quat = model.body_pos[self.robot_body_id], model.body_quat[self.robot_body_id]
         if np.any(body_pos) or np.any(body_quat != (1.0, 0.0, 0.0, 0.0)):
-            raise RuntimeError(f"{ROBOT_MODEL}/{scout.ROOT_BODY} must sit at its free joint's origin")
+            raise RuntimeError(f"{root_body} must sit at its free joint's origin")
         root = model.joint(int(model.body_jntadr[frame_body]))
         qpos0, dof0 = int(root.qposadr[0]), int(root.dofadr[0])
-        wheels = [model.joint(f"{ROBOT_MODEL}/{name}") for name in scout.WHEEL_JOINTS]
+        # The drive joints and actuators ("wheel": the SCOUT MINI's), in the spec's order.
+        wheels = [model.joint(robot.attached(name)) for name in robot.drive_joints]
         wheel_dofs = _contiguous([int(j.dofadr[0]) for j in wheels], "wheel dof")
         wheel_qpos = _contiguous([int(j.qposadr[0]) for j in wheels], "wheel qpos")
         wheel_act = _contiguous(
-            [model.actuator(f"{ROBOT_MODEL}/{name}").id for name in scout.WHEEL_ACTUATORS], "wheel actuator"
+            [model.actuator(robot.attached(name)).id for name in robot.actuators], "wheel actuator"
         )
         self.robot_geom_ids = np.flatnonzero(model.body_rootid[model.geom_bodyid] == frame_body)
 
@@ -208,9 +217,7 @@ class CrowdScene:
         self.human_geom_ids = np.array([model.geom(f"{n}/{human.COLLISION_GEOM}").id for n in names], dtype=int)
         # Ids for edits of the model (mjcrowd.worlds.randomisation).
         self.floor_geom_id = model.geom(FLOOR_GEOM).id
-        self.wheel_geom_ids = np.array(
-            [model.geom(f"{ROBOT_MODEL}/{name}{WHEEL_COLLISION_SUFFIX}").id for name in scout.WHEELS], dtype=int
-        )
+        self.wheel_geom_ids = np.array([model.geom(robot.attached(name)).id for name in robot.floor_geoms], dtype=int)
         self.wheel_actuator_ids = np.arange(wheel_act.start, wheel_act.stop)
         self.human_actuator_ids = np.arange(human_act.start, human_act.stop).reshape(n_humans, 2)
 

@@ -1,8 +1,8 @@
 """The unicycle world: the robot's tracking layer on an ideal, no-slip base.
 
 The rung between the holonomic and the MuJoCo world. The robot runs the same
-outer tracking loop as in MuJoCo (``PointTracker``, same gains and limits,
-same trajectory-mode references from ``robots.scout_mini.reference``) at
+outer tracking loop as in MuJoCo (the robot's ``RobotSpec.point_tracker``,
+same gains and limits, same trajectory-mode references from ``robots.reference``) at
 ``TrackingConfig.control_rate_hz``, but its (v, ω) command is applied to an
 ideal unicycle: no mass, no slip, no contacts; the commanded twist is the
 twist. So it separates "the base must turn and accelerate" from "the base has
@@ -46,8 +46,7 @@ import math
 import numpy as np
 
 from mjcrowd.geometry import closest_approach, wrap_angle
-from mjcrowd.robots.scout_mini.reference import line_references, ticks_per_step
-from mjcrowd.robots.scout_mini.tracking import PointTracker
+from mjcrowd.robots.reference import line_references, ticks_per_step
 from mjcrowd.scenarios import Scenario
 from mjcrowd.worlds.base import StepReport, World, WorldState
 from mjcrowd.worlds.delay import actuation_delay_ticks, tracked_points
@@ -72,7 +71,7 @@ class UnicycleWorld(World):
         tracking = config.tracking
         self.tick_dt = float(tracking.dt)
         self.control_ticks = ticks_per_step(self.dt, tracking)
-        self.tracker = PointTracker(tracking)
+        self.tracker = config.robot_spec.point_tracker(tracking)
         self._feedforward = tracking.feedforward
         self._robot_radius = float(config.robot_body_radius)
         self._human_radius = float(config.human.radius)

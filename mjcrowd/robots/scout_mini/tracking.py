@@ -361,3 +361,16 @@ class TrackingController:
     ) -> np.ndarray:
         command = self.point.command(pose, twist, target, reference, speed_feedforward)
         return self.twist.wheel_speeds(command, twist)
+
+    def actuator_targets(
+        self,
+        pose: Sequence[float],
+        twist: Sequence[float],
+        target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
+    ) -> np.ndarray:
+        """The DriveController protocol (``mjcrowd.robots.base``): the wheel
+        speeds are the actuator targets. Through ``self.wheel_speeds``, so a
+        probe set on the instance (tests, benchmarks) sees every call."""
+        return self.wheel_speeds(pose, twist, target, reference, speed_feedforward)
