@@ -42,6 +42,7 @@ from mjcrowd.policies.decision_rules import DECISION_RULES
 from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.numerics import PRESETS as NUMERICS_PRESETS
 from mjcrowd.rungs import TRAINED_ON
+from mjcrowd.validation import ENV_RANGES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,6 +157,8 @@ _ENV_HELP = {
     "footprint": "the robot's disc is the chassis's circumscribed radius (≈ 0.42 m); success keeps 0.3 m",
     "actuation_delay": "s, a new next point reaches the tracking layer this late (whole 10 ms ticks)",
     "observation_delay": "s, the policy sees the world as it was this long ago (whole 0.05 s scans)",
+    "robot_model": "the robot (mjcrowd.robots): scout_mini, package.module:attr or an entry point of mjcrowd.robots",
+    "crowd": "the humans' model (mjcrowd.humans): orca, package.module:attr or an entry point of mjcrowd.crowds",
 }
 _SCALAR_TYPES = (int, float, bool, str)
 # Fields a --rung sets: their flags default to the rung's value (else the
@@ -183,6 +186,9 @@ def _env_flags() -> tuple[Flag, ...]:
     flags = []
     for field, kind, name in _env_fields():
         help_text = _ENV_HELP.get(field.name, f"EnvConfig.{field.name}")
+        if field.name in ENV_RANGES:  # the one range check is EnvConfig's (mjcrowd.validation)
+            low, high, unit = ENV_RANGES[field.name]
+            help_text += f"; range [{low:g}, {high:g}] {unit}"
         default = field.default
         if field.name in RUNG_FIELDS:
             help_text += " (default: the --rung's, else the command's own; EnvConfig: {})".format(field.default)
