@@ -8,13 +8,15 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 finetune-footprint \
+.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
 	@echo "make install   create $(VENV) and install mjcrowd with its pinned dependencies (and Ray, for sweeps)"
 	@echo "make test      run the test suite (installs first if needed)"
-	@echo "make eval      ORCA and every shipped checkpoint, 500 test cases, both worlds: tables, gap, video, figures -> $(OUT)/"
+	@echo "make eval      the headline table: ORCA and each variant's holonomic checkpoint, 5 and 10 humans, 500 test cases,"
+	@echo "               holonomic, MuJoCo and the real rung: report, gap, video, figures -> $(OUT)/"
+	@echo "make eval-all  make eval and every other shipped checkpoint in both worlds (Tables I and II) -> $(OUT)/eval/"
 	@echo "make ladder    the sim-to-real ladder for ORCA and every shipped checkpoint, 5 and 10 humans -> $(OUT)/ladder/"
 	@echo "make bench     throughput benchmarks (prints steps/s)"
 	@echo "make video     an example MuJoCo-world video (off-screen) and the paper-style figures"
@@ -39,19 +41,34 @@ install: $(VENV)/.installed
 test: install
 	$(PY) -m pytest tests
 
-# The headline tables with nothing trained locally: ORCA and every shipped
-# checkpoint (training/checkpoints/manifest.json) on the 500 test cases, in
-# both worlds; then Tables I and II and the gap table (report.md, gap.png),
-# an example video and the figures.
-eval: install
-	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 5 --cases 500 --split test \
-		--workers $(WORKERS) $(EVAL_ARGS) --out $(OUT)/eval/orca_h5
-	$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans 10 --cases 500 --split test \
-		--workers $(WORKERS) $(EVAL_ARGS) --out $(OUT)/eval/orca_h10
+# The headline table with nothing trained locally (README "Results"): ORCA and
+# each variant's holonomic checkpoint (training/checkpoints/manifest.json) at
+# 5 and 10 humans, each at its deploy rule on the 500 test cases: a gap
+# (holonomic and MuJoCo) and an eval on the `real` rung (mjcrowd.rungs); then
+# the report (report.md, gap.png), an example video and the figures.
+# make eval-all adds the gap of every other shipped checkpoint (Tables I and
+# II, docs/results.md) into the same folder: runs already there resume, so
+# eval-all after eval plays only what eval left out.
+EVAL_FLAGS = --cases 500 --split test --workers $(WORKERS) $(EVAL_ARGS)
+eval: EVAL_SET := headline
+eval-all: EVAL_SET := all
+eval eval-all: install
+	for humans in 5 10; do \
+		$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans $$humans $(EVAL_FLAGS) \
+			--out $(OUT)/eval/orca_h$$humans || exit 1; \
+		$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans $$humans --rung real $(EVAL_FLAGS) \
+			--out $(OUT)/eval/orca_h$${humans}_real || exit 1; \
+	done
 	$(PY) -m mjcrowd.policies.shipped | while read variant humans world; do \
-		suffix=$$( [ "$$world" = holonomic ] || echo "_trained-$$world" ); \
-		$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world --cases 500 --split test \
-			--workers $(WORKERS) $(EVAL_ARGS) --out $(OUT)/eval/$${variant}_h$${humans}$$suffix || exit 1; \
+		if [ "$$world" = holonomic ]; then \
+			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world $(EVAL_FLAGS) \
+				--out $(OUT)/eval/$${variant}_h$${humans} || exit 1; \
+			$(BIN)/mjcrowd eval --policy $$variant --humans $$humans --trained-world $$world --rung real $(EVAL_FLAGS) \
+				--out $(OUT)/eval/$${variant}_h$${humans}_real || exit 1; \
+		elif [ "$(EVAL_SET)" = all ]; then \
+			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world $(EVAL_FLAGS) \
+				--out $(OUT)/eval/$${variant}_h$${humans}_trained-$$world || exit 1; \
+		fi; \
 	done
 	$(BIN)/mjcrowd report --dir $(OUT)/eval
 	$(MAKE) --no-print-directory video
