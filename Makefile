@@ -143,13 +143,13 @@ finetune: install
 # episodes), then learn by TD. Resumable: ARGS=--resume. SEED=1 etc.
 #   make finetune-mujoco-h10   SH-SACGNN, 10 humans, MuJoCo (0.3 m), from sh-sacgnn_h10.pt: after 2,000
 #                              value-only updates, full SAC with the encoder frozen and the actor anchored
-#                              to the loaded one (beta = 0.1; free SAC collapses: README), SAC's entropy
+#                              to the loaded one (beta = 0.1; free SAC collapses: docs/experiments/fine-tuning.md), SAC's entropy
 #                              weight 0.01 (run O), judged by the mean action (its deploy rule)
 #   make finetune-real-h5      SH-SACGNN, 5 humans, `real` rung, from sh-sacgnn_h5_mujoco.pt (it validated
 #                              better there than the holonomic runs): the value networks alone
 #   make finetune-footprint    VARIANT (sacgnn, sh-sacgnn) at HUMANS, from VARIANT_hHUMANS.pt, in the kinematic
 #                              world at the chassis's 0.422 m radius (`holonomic+footprint`): full SAC, as the
-#                              kinematic world is where SAC trained these policies (runs Q and M, README)
+#                              kinematic world is where SAC trained these policies (runs Q and M, docs/checkpoints.md)
 SEED ?= 0
 VALUE_PRETRAIN := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --lr 1e-4 --log-interval 50 \
 	--threads 1 --seed $(SEED)
