@@ -7,8 +7,8 @@ import torch
 
 from mjcrowd.policies.networks import NetworkConfig, encode_fast
 from tests.test_fast_update import _batch
-from training.config import TrainConfig
-from training.sac import SacAgent
+from training.sac.config import TrainConfig
+from training.sac.agent import SacAgent
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from mjcrowd.policies.networks import NetworkConfig, encode_fast
-from training.sac import SacAgent
+from training.sac.agent import SacAgent
 
 # Per tensor, ‖fast − reference‖ / ‖reference‖. In float64 the two updates
 # agree to ~1e-14: the same maths. In float32 (training) the losses agree to

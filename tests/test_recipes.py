@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from training.config import parse_args
+from training.sac.config import parse_args
 
 REPO = Path(__file__).resolve().parents[1]
 # What a recipe may leave to the machine or the log, not to the learning.

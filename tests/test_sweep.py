@@ -142,7 +142,7 @@ def test_spec_errors_name_the_cell():
 
 
 def test_shipped_specs_parse():
-    from training.config import TrainConfig
+    from training.sac.config import TrainConfig
     from training.sweep import load_train_sweep
 
     evaluation = load_sweep(REPO / "sweeps" / "eval.toml")  # make eval's runs: ORCA + every shipped checkpoint

@@ -13,17 +13,19 @@ from tensorboardX.record_writer import masked_crc32c
 
 from mjcrowd.config import SPLIT_SIZE
 from mjcrowd.env import CrowdNavEnv
+from mjcrowd.evaluation.run_dir import RunDirError
 from mjcrowd.policies import make_policy
 from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, load_model, save_checkpoint
 from mjcrowd.policies.features import network_inputs, stack_observations
 from mjcrowd.policies.networks import NetworkConfig
 from mjcrowd.policies.sacgnn import SacgnnPolicy
-from training.config import TrainConfig, parse_args
-from training.imitation import collect_demonstrations, pretrain
-from training.logger import CsvLog
-from training.replay import ReplayBuffer
-from training.sac import SacAgent
-from training.train import TIMING_COLUMNS, Trainer, main
+from training.sac.config import TrainConfig, parse_args
+from training.sac.imitation import collect_demonstrations, pretrain
+from training.common.logs import CsvLog
+from training.sac.replay import ReplayBuffer
+from training.sac.agent import SacAgent
+from training.sac.trainer import TIMING_COLUMNS, Trainer
+from training.train import main
 
 TINY = dict(il_episodes=6, il_epochs=1, rl_episodes=12, n_envs=4, val_interval=6, val_cases=4,
             log_interval=6, batch_size=32, replay_size=5000, updates_per_step=0.25, threads=1)
@@ -186,7 +188,7 @@ def test_sac_smoke_run_checkpoints_resumes_and_reproduces_actions(tiny_run, tmp_
 
 def test_refuses_to_overwrite_a_run(tmp_path):
     _run(tmp_path, rl_episodes=0, il_episodes=2)
-    with pytest.raises(SystemExit, match="--resume"):
+    with pytest.raises(RunDirError, match="--resume"):
         Trainer(TrainConfig(out=str(tmp_path / "run"), **{**TINY, "rl_episodes": 0})).prepare()
 
 

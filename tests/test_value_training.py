@@ -13,14 +13,17 @@ import torch
 
 from mjcrowd import cli
 from mjcrowd.env import CrowdNavEnv
+from mjcrowd.evaluation.run_dir import RunDirError
 from mjcrowd.evaluation.rollout import run_episode
 from mjcrowd.policies import make_policy, shipped
 from mjcrowd.policies.checkpoint import load_checkpoint
 from mjcrowd.policies.value_networks import VALUE_FORMAT
 from training import ship as ship_module
-from training.value_collect import discounted_returns
-from training.value_config import ValueTrainConfig, parse_args
-from training.value_train import ValueMemory, ValueTrainer, _values, main
+from training.common.episodes import discounted_returns
+from training.value.config import ValueTrainConfig, parse_args
+from training.value.memory import ValueMemory, _values
+from training.value.trainer import ValueTrainer
+from training.value_train import main
 
 TINY = dict(n_humans=2, il_episodes=6, il_epochs=2, rl_episodes=6, n_envs=3, val_interval=3, val_cases=3,
             log_interval=3, batch_size=16, batches_per_episode=2, memory_size=2000, threads=1)
@@ -95,7 +98,7 @@ def test_resume_continues_the_run(tiny_run, tmp_path):
     assert resumed.state["episodes"] == 9
     assert [int(r["episodes"]) for r in _rows(run / "validation.csv")] == [0, 3, 6, 9]
     # Starting over in the same directory needs --resume.
-    with pytest.raises(SystemExit, match="--resume"):
+    with pytest.raises(RunDirError, match="--resume"):
         ValueTrainer(ValueTrainConfig(variant=variant, out=str(run), **TINY)).prepare()
 
 

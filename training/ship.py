@@ -45,6 +45,21 @@ def _deploy_fields(model, value_based: bool, rule: str | None, turn_cost: float 
     return fields
 
 
+def _check_trained_where(best: Path, payload: dict, model, config: dict, world: str) -> None:
+    """The checkpoint's own record agrees with the entry written from the run's config.json: a config
+    that says another world, variant or crowd size would ship a network under a name it was not trained for."""
+    env = payload.get("env") or {}
+    # SACGNN checkpoints name their rung (and world); SARL/RGL ones their world. Older ones trained holonomic.
+    trained = env.get("rung") or env.get("world", "holonomic")
+    recorded = {"world/rung": (trained, world), "variant": (model.config.variant, config.get("variant")),
+                "n_humans": (model.config.n_humans, config.get("n_humans"))}
+    differ = [f"{name} {mine!r} in {best.name}, {theirs!r} in config.json" for name, (mine, theirs) in recorded.items()
+              if theirs is not None and mine != theirs]
+    if differ:
+        raise ValueError(f"{best} is not the run its config.json describes ({'; '.join(differ)}): it would ship as "
+                         f"{world} and deploy on {world!r}; ship a run directory that holds one run")
+
+
 def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool = False,
          deploy_rule: str | None = None, turn_cost: float | None = None) -> dict:
     """``deploy_rule`` (``turn_cost``): how the SACGNN family's checkpoint
@@ -65,6 +80,7 @@ def ship(run_dir: str | Path, records: str | Path = RUN_RECORDS, replace: bool =
     # Where it trained: its rung (training's --rung), else its world (runs from
     # before the field existed trained holonomic). ``--trained-world`` selects it.
     world = config.get("rung") or config.get("world", "holonomic")
+    _check_trained_where(best, payload, model, config, world)
     suffix = "" if world == "holonomic" else f"_{world}"
     name = f"{model.config.variant}_h{model.config.n_humans}{suffix}.pt"
     if (CHECKPOINT_DIR / name).exists() and not replace:

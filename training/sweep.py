@@ -51,14 +51,15 @@ from pathlib import Path
 from tqdm import tqdm
 
 from mjcrowd.atomic import atomic_write_text
-from training.config import TrainConfig, default_run_dir
+from training.common.run_dir import BEST_FILE, LATEST_FILE, default_run_dir, run_files
+from training.sac.config import TrainConfig
 
 DONE_FILE = "sweep_run.json"
 LOG_FILE = "sweep.log"
 _SPEC_KEYS = {"out", "train", "grid", "runs", "description"}
-_SWEEP_FIELDS = {"out", "resume"}  # the sweep sets them
+_SWEEP_FIELDS = {"out", "resume", "overwrite"}  # the sweep sets them
 _NAMED = ("variant", "n_humans", "world", "rung", "seed")  # in the run's default name already
-_IGNORED = {"out", "resume"}  # config fields that do not make another run
+_IGNORED = {"out", "resume", "overwrite"}  # config fields that do not make another run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,7 +135,7 @@ def train_run(config: TrainConfig) -> dict:
     its output in the run's ``sweep.log``; returns what the summary needs."""
     import ray
 
-    from training.train import Trainer
+    from training.sac.trainer import Trainer
 
     start = time.perf_counter()
     Path(config.out).mkdir(parents=True, exist_ok=True)
@@ -148,7 +149,7 @@ def train_run(config: TrainConfig) -> dict:
 
 
 def _check_run_dir(run: TrainRun) -> str:
-    """"done", "resume" or "start"; a directory of another config is refused."""
+    """"done", "resume", "restart" or "start"; a directory of another config is refused."""
     out = Path(run.config.out)
     done = out / DONE_FILE
     if done.exists():
@@ -163,7 +164,12 @@ def _check_run_dir(run: TrainRun) -> str:
                 if here.get(k) != asked.get(k)]
         if diff:
             raise ValueError(f"{out} holds another training run ({'; '.join(diff)}); choose another --out")
-    return "resume" if (out / "latest.pt").exists() else "start"
+    if (out / LATEST_FILE).exists():
+        return "resume"
+    if (out / BEST_FILE).exists():
+        raise ValueError(f"{out} holds a run's best.pt but no latest.pt to resume from; move it or choose another --out")
+    # The files of a start that died before its first checkpoint, of this config: it starts again.
+    return "restart" if run_files(out) else "start"
 
 
 def run_train_sweep(sweep: TrainSweep, cpus: int | None = None, address: str | None = None,
@@ -183,7 +189,8 @@ def run_train_sweep(sweep: TrainSweep, cpus: int | None = None, address: str | N
                 task = ray.remote(train_run)
                 pending = {}
                 for run in todo:
-                    config = dataclasses.replace(run.config, resume=state[run.name] == "resume")
+                    config = dataclasses.replace(run.config, resume=state[run.name] == "resume",
+                                                 overwrite=state[run.name] == "restart")
                     ref = task.options(num_cpus=run.config.threads, scheduling_strategy="SPREAD").remote(config)
                     pending[ref] = run
                 try:

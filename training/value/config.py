@@ -17,8 +17,11 @@ from mjcrowd.config import SPLIT_SIZE, WORLDS
 from mjcrowd.policies.lookahead import N_ACTIONS
 from mjcrowd.policies.value_networks import VALUE_VARIANTS
 from mjcrowd.validation import at_least, choice, positive, require
+from training.common.run_dir import default_run_dir
 
 OPTIMIZERS = ("sgd", "adam")
+# What ``--resume`` may change: the budget, the log's grain and the machine (``training.common.run_dir``).
+RESUMABLE = frozenset({"rl_episodes", "log_interval", "threads"})
 # Per variant: (il_episodes, il_lr, optimizer, target_update_interval).
 VARIANT_DEFAULTS = {
     "sarl": {"il_episodes": 3000, "il_lr": 0.01, "optimizer": "sgd", "target_update_interval": 50},
@@ -37,7 +40,12 @@ class ValueTrainConfig:
     out: str = ""
     """Run directory: config, logs, checkpoints. Empty: runs/<variant>_h<n_humans>[_<world>]_seed<seed>."""
     resume: bool = False
-    """Continue the run in ``out`` from its latest checkpoint."""
+    """Continue the run in ``out`` from its latest checkpoint. Refused if any other field differs from the run's
+    config, except the budget: rl_episodes (epsilon's decay stretches with it), log_interval and threads
+    (``RESUMABLE``)."""
+    overwrite: bool = False
+    """Replace the run in ``out`` (its checkpoints, logs and config are removed first). Without it a fresh start
+    into a directory that holds any run file is refused."""
     world: str = "holonomic"
     """World to train and validate in."""
     # Imitation (CrowdNav: SARL 3k ORCA episodes, SGD lr 0.01; RGL 2k, Adam lr 0.001; 50 epochs).
@@ -115,8 +123,8 @@ class ValueTrainConfig:
         require(self.val_cases <= SPLIT_SIZE["val"],
                 f"val_cases must be <= {SPLIT_SIZE['val']} (the validation split), got {self.val_cases}")
         if not self.out:
-            suffix = "" if self.world == "holonomic" else f"_{self.world}"
-            object.__setattr__(self, "out", f"runs/{self.variant}_h{self.n_humans}{suffix}_seed{self.seed}")
+            # Frozen: the derived directory is set once, so config.json records it.
+            object.__setattr__(self, "out", default_run_dir(self.variant, self.n_humans, self.world, self.seed))
 
     def epsilon(self, episode: int) -> float:
         """Exploration rate for an episode starting after ``episode`` RL episodes."""

@@ -13,10 +13,9 @@ import dataclasses
 
 import numpy as np
 
-from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.policies.lookahead import joint_state
-from training.collector import EpisodeResult
+from training.common.episodes import EpisodeResult, training_case_seed
 
 FIELDS = ("robot", "humans", "reward", "next_robot", "next_humans", "terminated")
 
@@ -34,16 +33,6 @@ class Episode:
     def kept(self) -> bool:
         """Success and collision episodes go to the memory; timeouts do not."""
         return self.result.outcome in ("success", "collision")
-
-
-def discounted_returns(rewards: np.ndarray, discount: float) -> np.ndarray:
-    """G_t = Σ_k discount^k r_{t+k}: CrowdNav's imitation target."""
-    returns = np.empty(len(rewards), np.float32)
-    g = 0.0
-    for t in range(len(rewards) - 1, -1, -1):
-        g = float(rewards[t]) + discount * g
-        returns[t] = g
-    return returns
 
 
 class EpisodeCollector:
@@ -80,7 +69,7 @@ class EpisodeCollector:
         if self._seeds is not None:
             seed = self._seeds.pop(0)
         else:
-            seed = int(self._rng.integers(SPLIT_SEED_START["train"], MAX_CASE_SEED))
+            seed = training_case_seed(self._rng)
         self._obs[i], _ = self.envs[i].reset(seed=seed)
         self._state[i] = joint_state(self._obs[i])
         self._seed_of[i], self._steps[i] = seed, []

@@ -2,30 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START
 from mjcrowd.env import CrowdNavEnv
-from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.policies.features import inputs_and_mask
-
-
-@dataclasses.dataclass
-class EpisodeResult:
-    seed: int
-    outcome: str
-    nav_time: float
-    episode_return: float
-    steps: int
-
-
-def outcome_rates(results: list[EpisodeResult]) -> dict[str, float]:
-    """The fraction of episodes that ended in each outcome."""
-    if not results:
-        raise ValueError("no episodes to rate")
-    return {o: sum(r.outcome == o for r in results) / len(results) for o in OUTCOMES}
+from training.common.episodes import EpisodeResult, training_case_seed
 
 
 class VecCollector:
@@ -61,7 +42,7 @@ class VecCollector:
     def _next_seed(self) -> int:
         if self._seeds is not None:
             return self._seeds.pop(0)
-        return int(self._rng.integers(SPLIT_SEED_START["train"], MAX_CASE_SEED))
+        return training_case_seed(self._rng)
 
     def _begin(self, i: int) -> None:
         seed = self._next_seed()

@@ -16,8 +16,14 @@ from mjcrowd.config import SPLIT_SIZE, WORLDS
 from mjcrowd.policies.networks import VARIANTS
 from mjcrowd.rungs import RUNGS, Rung, for_policy
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
+from training.common.run_dir import default_run_dir
 
 DEVICES = ("auto", "cpu", "cuda")
+# What ``--resume`` may change: the budget (more RL episodes), the log's grain, the machine, and a fine-tune's
+# schedule of what learns (a critic warm-up, then resumed with the actor learning, possibly at its own rate
+# over a frozen encoder). Anything else would make the run's logs and checkpoints describe two runs.
+RESUMABLE = frozenset({"rl_episodes", "log_interval", "device", "threads",
+                       "critic_warmup", "values_only", "freeze_encoder", "actor_lr"})
 # Rules validation can judge a run by (the turn-aware rule needs the observation, not the batched features).
 VALIDATION_RULES = ("selection", "mean")
 
@@ -33,7 +39,12 @@ class TrainConfig:
     out: str = ""
     """Run directory: config, logs, checkpoints. Empty: runs/<variant>_h<n_humans>[_<world>]_seed<seed>."""
     resume: bool = False
-    """Continue the run in ``out`` from its latest checkpoint."""
+    """Continue the run in ``out`` from its latest checkpoint. Refused if any other field differs from the run's
+    config, except the budget (rl_episodes, log_interval, device, threads) and a fine-tune's schedule of what
+    learns (critic_warmup, values_only, freeze_encoder, actor_lr): ``RESUMABLE``."""
+    overwrite: bool = False
+    """Replace the run in ``out`` (its checkpoints, logs and config are removed first). Without it a fresh start
+    into a directory that holds any run file is refused."""
     world: str = "holonomic"
     """World to train and validate in: holonomic (the paper's) or mujoco (physics-aware fine-tuning)."""
     rung: str = ""
@@ -170,12 +181,6 @@ class TrainConfig:
         """The rung trained on: ``rung`` (without its footprint under ``--no-footprint``), or ``world`` with
         every factor off."""
         return for_policy(RUNGS[self.rung], self.footprint) if self.rung else Rung(self.world, world=self.world)
-
-
-def default_run_dir(variant: str, n_humans: int, world: str, seed: int) -> str:
-    """``world``: a world or a rung name (the run trains there)."""
-    suffix = "" if world == "holonomic" else f"_{world}"
-    return f"runs/{variant}_h{n_humans}{suffix}_seed{seed}"
 
 
 def parse_args(argv: list[str] | None = None) -> TrainConfig:

@@ -6,11 +6,11 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.policies import make_policy
 from mjcrowd.policies.features import inputs_and_mask
+from training.common.episodes import discounted_returns, training_case_seed
 
 
 def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
@@ -25,7 +25,7 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
     chunks, returns = [], []
     outcomes = dict.fromkeys(OUTCOMES, 0)
     for _ in tqdm(range(n_episodes), desc="demonstrations", unit="ep", disable=not progress):
-        seed = int(rng.integers(SPLIT_SEED_START["train"], MAX_CASE_SEED))
+        seed = training_case_seed(rng)
         obs, _ = env.reset(seed=seed)
         observations, actions, rewards, terminated = [obs], [], [], []
         while True:
@@ -46,13 +46,9 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
             "terminated": np.asarray(terminated, np.float32),
             **({} if mask is None else {"mask": mask[:-1], "next_mask": mask[1:]}),
         })
-        g, episode_returns = 0.0, []
-        for r in reversed(rewards):
-            g = r + gamma * g
-            episode_returns.append(g)
-        returns.extend(reversed(episode_returns))
+        returns.append(discounted_returns(rewards, gamma))
     transitions = {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
-    return transitions, np.asarray(returns, np.float32), outcomes
+    return transitions, np.concatenate(returns), outcomes
 
 
 def pretrain(agent, transitions: dict, returns: np.ndarray, epochs: int, lr: float, batch_size: int,
