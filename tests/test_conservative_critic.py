@@ -13,11 +13,11 @@ from training.sac.agent import SacAgent
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-def _q_gap_after_updates(weight: float, updates: int = 100, fast: bool = True) -> float:
+def _q_gap_after_updates(weight: float, updates: int = 100) -> float:
     """Mean Q at uniform actions minus mean Q at the replayed ones, on the
     batches' states, after ``updates`` critic updates."""
     torch.manual_seed(0)
-    agent = SacAgent(NetworkConfig(n_humans=2), 1e-3, 0.05, 0.99, 0.005, conservative=weight, fast=fast)
+    agent = SacAgent(NetworkConfig(n_humans=2), 1e-3, 0.05, 0.99, 0.005, conservative=weight)
     batches = [_batch(2, 64, seed % 4) for seed in range(updates)]
     for batch in batches:
         agent.update_critics(batch)
@@ -35,9 +35,8 @@ def _q_gap_after_updates(weight: float, updates: int = 100, fast: bool = True) -
 
 
 def test_the_penalty_lowers_q_off_the_replayed_actions():
-    for fast in (True, False):
-        plain, conservative = _q_gap_after_updates(0.0, fast=fast), _q_gap_after_updates(5.0, fast=fast)
-        assert conservative < plain - 0.1, (fast, plain, conservative)
+    plain, conservative = _q_gap_after_updates(0.0), _q_gap_after_updates(5.0)
+    assert conservative < plain - 0.1, (plain, conservative)
 
 
 def test_a_negative_weight_is_refused():

@@ -1,5 +1,5 @@
-"""The fast SAC update (training/sac.py, fast=True) is the same algorithm as the
-reference update (fast=False, the code before the rewrite, op for op): for
+"""The fast SAC update (training/sac/agent.py) is the same algorithm as the
+reference update (tests/sac_reference.py, the code before the rewrite, op for op): for
 fixed weights, batch and RNG, its losses, the gradients each optimiser steps
 on, and the parameters after the update agree to ~1e-6 relative. The fast
 path changes rounding only (summation order, fused Adam), never the maths."""
@@ -13,6 +13,7 @@ import pytest
 import torch
 
 from mjcrowd.policies.networks import NetworkConfig, encode_fast
+from sac_reference import ReferenceSacAgent
 from training.sac.agent import SacAgent
 
 # Per tensor, ‖fast − reference‖ / ‖reference‖. In float64 the two updates
@@ -61,8 +62,8 @@ def _rel(a: torch.Tensor, b: torch.Tensor) -> float:
 
 def _run_pair(n_humans: int, perturb: float = 0.0, updates: int = 2, dtype=torch.float32):
     torch.manual_seed(0)
-    reference = SacAgent(NetworkConfig(n_humans=n_humans), 3e-4, 0.05, 0.99, 0.005, fast=False)
-    fast = SacAgent(NetworkConfig(n_humans=n_humans), 3e-4, 0.05, 0.99, 0.005, fast=True)
+    reference = ReferenceSacAgent(NetworkConfig(n_humans=n_humans), 3e-4, 0.05, 0.99, 0.005)
+    fast = SacAgent(NetworkConfig(n_humans=n_humans), 3e-4, 0.05, 0.99, 0.005)
     for agent in (reference, fast):  # in place: the optimisers keep their parameters
         agent.model.to(dtype), agent.target.to(dtype)
     fast.model.load_state_dict(reference.model.state_dict())

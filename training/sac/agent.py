@@ -75,22 +75,25 @@ def _q_many_fast(q, state: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
 
 
 class SacAgent:
+    # Fused Adam where torch has it: the same maths, one kernel per step.
+    fused_adam = _FUSED_ADAM
+
     def __init__(self, config: NetworkConfig, lr: float, alpha: float, gamma: float, tau: float, device="cpu",
-                 fast: bool = True, conservative: float = 0.0) -> None:
-        """``fast`` selects the training-only rewrites of the update (the same
-        maths, different rounding: see tests/test_fast_update.py); False is the
-        reference update, op for op the code before the rewrite. ``conservative``
-        is CQL(H)'s weight w on the critics' penalty (0: plain SAC critics)."""
+                 conservative: float = 0.0) -> None:
+        """The update is written for speed (the fast encoder, shared actor
+        bodies, fused Adam); tests/sac_reference.py keeps the plain update it
+        was rewritten from, and tests/test_fast_update.py checks they are the
+        same maths. ``conservative`` is CQL(H)'s weight w on the critics'
+        penalty (0: plain SAC critics)."""
         if conservative < 0:
             raise ValueError(f"the conservative weight must be >= 0, got {conservative}")
         self.device = torch.device(device)
-        self.fast = fast
         self.conservative = conservative
         self.model = SacgnnModel(config).to(self.device)
         self.target = copy.deepcopy(self.model).requires_grad_(False)
         self.alpha, self.gamma, self.tau = alpha, gamma, tau
         m = self.model
-        adam = dict(lr=lr, fused=True) if fast and _FUSED_ADAM else dict(lr=lr)
+        adam = dict(lr=lr, fused=True) if self.fused_adam else dict(lr=lr)
         self.critic_optim = torch.optim.Adam([*m.encoder.parameters(), *m.critic.parameters()], **adam)
         self.actor_optim = torch.optim.Adam(m.actor.parameters(), **adam)
         self.selection_optim = torch.optim.Adam(m.selection.parameters(), **adam) if m.selection is not None else None
@@ -142,25 +145,9 @@ class SacAgent:
     def targets(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor | None]:
         """TD targets of the critics and of the selection network. Only a real
         end (``terminated``) stops the bootstrap; a time-limit truncation is
-        stored with terminated = 0 and bootstraps from the next state."""
-        m, t = self.model, self.target
-        not_done = 1.0 - b["terminated"]
-        next_state, _ = t.encoder(b["next_agents"], b["next_hidden"], b.get("next_mask"))
-        next_action, next_log_prob = m.actor.sample(next_state)
-        q1_next, q2_next = t.critic(next_state, next_action)
-        soft_value = torch.min(q1_next, q2_next) - self.alpha * next_log_prob
-        critic_target = b["reward"] + self.gamma * not_done * soft_value
-        selection_target = None
-        if m.selection is not None:
-            candidates, _ = m.actor.sample(next_state, m.config.n_samples)
-            best_next = t.selection(next_state, candidates).max(dim=-1).values
-            selection_target = b["reward"] + self.gamma * not_done * best_next
-        return critic_target, selection_target
-
-    @torch.no_grad()
-    def targets_fast(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """targets() rewritten: the fast encoder, and one actor body forward on
-        s' shared by the 1-sample and the m-sample draws (drawn in the same order)."""
+        stored with terminated = 0 and bootstraps from the next state. The fast
+        encoder, and one actor body forward on s' shared by the 1-sample and the
+        m-sample draws (drawn in the same order)."""
         m, t = self.model, self.target
         not_done = 1.0 - b["terminated"]
         next_state = encode_fast(t.encoder, b["next_agents"], b["next_hidden"], b.get("next_mask"))
@@ -189,10 +176,9 @@ class SacAgent:
             uniform = (torch.rand_like(policy_actions) * 2 - 1) * bound
             actions = torch.cat([uniform, policy_actions], dim=1)
             log_density = torch.cat([torch.full_like(policy_log_prob, -2 * math.log(2 * bound)), policy_log_prob], 1)
-        q_many = _q_many_fast if self.fast else (lambda q, s, a: q(s, a))  # fast: the state's layer once
         penalty = 0.0
         for q, q_data in zip((m.critic.q1, m.critic.q2), q_replay):
-            q_off = q_many(q, state, actions) - log_density
+            q_off = _q_many_fast(q, state, actions) - log_density  # the state's layer once
             penalty = penalty + (torch.logsumexp(q_off, dim=1) - math.log(2 * CQL_SAMPLES) - q_data).mean()
         return penalty
 
@@ -209,9 +195,6 @@ class SacAgent:
         self.critic_optim.step()
         return q1, critic_loss
 
-    def update(self, batch: dict) -> dict[str, float]:
-        return self.update_fast(batch) if self.fast else self.update_reference(batch)
-
     def update_critics(self, batch: dict) -> dict[str, float]:
         """The value networks' steps alone (twin critics, and the selection
         network, which the new world's rewards and radius also move), on
@@ -221,13 +204,9 @@ class SacAgent:
         targets follow by Polyak."""
         b = self.tensors(batch)
         m = self.model
-        targets = self.targets_fast if self.fast else self.targets
-        critic_target, selection_target = targets(b)
+        critic_target, selection_target = self.targets(b)
         with torch.no_grad():
-            if self.fast:
-                state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask"))
-            else:
-                state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
+            state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask"))
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
         losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
         if m.selection is not None:
@@ -235,13 +214,14 @@ class SacAgent:
         self._polyak()
         return losses
 
-    def update_fast(self, batch: dict) -> dict[str, float]:
-        """update_reference() with the exact rewrites: fast encoder, shared actor
-        body on s', critics frozen during the actor loss (the critic gradients
-        it produced were zeroed before use anyway), fused Adam (constructor)."""
+    def update(self, batch: dict) -> dict[str, float]:
+        """One SAC update (the module docstring's order), with exact rewrites of
+        the plain one: fast encoder, shared actor body on s', critics frozen
+        during the actor loss (the critic gradients it produced were zeroed
+        before use anyway), fused Adam (constructor)."""
         b = self.tensors(batch)
         m = self.model
-        critic_target, selection_target = self.targets_fast(b)
+        critic_target, selection_target = self.targets(b)
 
         state = encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask"))
         q1, critic_loss = self._critic_step(state, b["action"], critic_target)
@@ -267,25 +247,6 @@ class SacAgent:
         self.actor_optim.step()
         if m.selection is not None:
             self.selection_optim.step()
-        self._polyak()
-        return losses
-
-    def update_reference(self, batch: dict) -> dict[str, float]:
-        b = self.tensors(batch)
-        m = self.model
-        critic_target, selection_target = self.targets(b)
-
-        state, _ = m.encoder(b["agents"], b["hidden"], b.get("mask"))
-        q1, critic_loss = self._critic_step(state, b["action"], critic_target)
-
-        features = state.detach()
-        losses = {"critic": critic_loss.item(), "q": q1.mean().item()}
-        actor_loss = self._actor_loss(features, losses)
-        self.actor_optim.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.actor_optim.step()
-        if m.selection is not None:
-            losses["selection"] = self._selection_step(features, b["action"], selection_target)
         self._polyak()
         return losses
 
@@ -369,6 +330,6 @@ class SacAgent:
         # A loaded optimiser takes the saved group settings: keep this agent's kind of Adam.
         for optim in filter(None, (self.critic_optim, self.actor_optim, self.selection_optim)):
             for group in optim.param_groups:
-                group["fused"] = True if self.fast and _FUSED_ADAM else None
+                group["fused"] = True if self.fused_adam else None
                 if group["fused"]:
                     group["foreach"] = None
