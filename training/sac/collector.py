@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjcrowd.env import CrowdNavEnv
 from mjcrowd.policies.features import inputs_and_mask
-from training.common.episodes import EpisodeResult, training_case_seed
+from training.common.episodes import EpisodeResult
+from training.common.lockstep import LockstepEnvs
 
 
-class VecCollector:
+class VecCollector(LockstepEnvs):
     """Steps ``n_envs`` envs in lockstep; finished envs start the next case.
 
     ``act(observations, agents, hidden, mask) -> actions (k, 2)`` decides for
@@ -20,40 +20,19 @@ class VecCollector:
     """
 
     def __init__(self, env_kwargs: dict, n_envs: int, history_len: int) -> None:
-        self.envs = [CrowdNavEnv(**env_kwargs) for _ in range(n_envs)]
+        super().__init__(env_kwargs, n_envs)
         self.history_len = history_len
         self.masked = env_kwargs.get("perception") is not None
-
-    def start(self, n_episodes: int, rng: np.random.Generator, seeds: list[int] | None = None) -> None:
-        self._rng = rng
-        self._seeds = list(seeds) if seeds is not None else None
-        self._to_start = n_episodes
-        self._obs: dict[int, dict] = {}
         self._returns: dict[int, float] = {}
         self._steps: dict[int, int] = {}
-        self._seed_of: dict[int, int] = {}
-        for i in range(min(len(self.envs), n_episodes)):
-            self._begin(i)
 
-    @property
-    def active(self) -> bool:
-        return bool(self._obs)
-
-    def _next_seed(self) -> int:
-        if self._seeds is not None:
-            return self._seeds.pop(0)
-        return training_case_seed(self._rng)
-
-    def _begin(self, i: int) -> None:
-        seed = self._next_seed()
-        self._obs[i], _ = self.envs[i].reset(seed=seed)
-        self._seed_of[i], self._returns[i], self._steps[i] = seed, 0.0, 0
-        self._to_start -= 1
+    def _episode_started(self, i: int) -> None:
+        self._returns[i], self._steps[i] = 0.0, 0
 
     def tick(self, act):
         """One step of every active env. Returns the transitions (a dict of
         arrays, network inputs) and the episodes that ended."""
-        ids = sorted(self._obs)
+        ids = self.active_ids
         observations = [self._obs[i] for i in ids]
         agents, hidden, mask = inputs_and_mask(observations, self.history_len, self.masked)
         actions = np.asarray(act(observations, agents, hidden, mask), dtype=np.float64)
@@ -68,9 +47,7 @@ class VecCollector:
             if term or trunc:
                 finished.append(EpisodeResult(self._seed_of[i], info["event"], info["time"], self._returns[i],
                                               self._steps[i]))
-                del self._obs[i]
-                if self._to_start > 0:
-                    self._begin(i)
+                self._finish(i)
             else:
                 self._obs[i] = obs
         next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.history_len, self.masked)

@@ -13,9 +13,9 @@ import dataclasses
 
 import numpy as np
 
-from mjcrowd.env import CrowdNavEnv
 from mjcrowd.policies.lookahead import joint_state
-from training.common.episodes import EpisodeResult, training_case_seed
+from training.common.episodes import EpisodeResult
+from training.common.lockstep import LockstepEnvs
 
 FIELDS = ("robot", "humans", "reward", "next_robot", "next_humans", "terminated")
 
@@ -35,7 +35,7 @@ class Episode:
         return self.result.outcome in ("success", "collision")
 
 
-class EpisodeCollector:
+class EpisodeCollector(LockstepEnvs):
     """Steps ``n_envs`` envs in lockstep; a finished env starts the next case.
 
     ``act(observations, robot, humans, mask) -> displacements (k, 2)`` decides
@@ -44,40 +44,16 @@ class EpisodeCollector:
     """
 
     def __init__(self, env_kwargs: dict, n_envs: int) -> None:
-        self.envs = [CrowdNavEnv(**env_kwargs) for _ in range(n_envs)]
-
-    def close(self) -> None:
-        for env in self.envs:
-            env.close()
-
-    def start(self, n_episodes: int, rng: np.random.Generator, seeds: list[int] | None = None) -> None:
-        self._rng = rng
-        self._seeds = list(seeds) if seeds is not None else None
-        self._to_start = n_episodes
-        self._obs: dict[int, dict] = {}
+        super().__init__(env_kwargs, n_envs)
         self._state: dict[int, tuple] = {}
         self._steps: dict[int, list] = {}
-        self._seed_of: dict[int, int] = {}
-        for i in range(min(len(self.envs), n_episodes)):
-            self._begin(i)
 
-    @property
-    def active(self) -> bool:
-        return bool(self._obs)
-
-    def _begin(self, i: int) -> None:
-        if self._seeds is not None:
-            seed = self._seeds.pop(0)
-        else:
-            seed = training_case_seed(self._rng)
-        self._obs[i], _ = self.envs[i].reset(seed=seed)
-        self._state[i] = joint_state(self._obs[i])
-        self._seed_of[i], self._steps[i] = seed, []
-        self._to_start -= 1
+    def _episode_started(self, i: int) -> None:
+        self._state[i], self._steps[i] = joint_state(self._obs[i]), []
 
     def tick(self, act) -> tuple[int, list[Episode]]:
         """One step of every active env: (steps taken, episodes that ended)."""
-        ids = sorted(self._obs)
+        ids = self.active_ids
         states = [self._state[i] for i in ids]
         robot, humans, mask = (np.stack([s[k] for s in states]) for k in range(3))
         actions = np.asarray(act([self._obs[i] for i in ids], robot, humans, mask), dtype=np.float64)
@@ -92,9 +68,8 @@ class EpisodeCollector:
                 result = EpisodeResult(self._seed_of[i], info["event"], info["time"],
                                        float(transitions["reward"].sum()), len(steps))
                 finished.append(Episode(result, transitions))
-                del self._obs[i], self._state[i]
-                if self._to_start > 0:
-                    self._begin(i)
+                del self._state[i]
+                self._finish(i)
             else:
                 self._obs[i], self._state[i] = obs, nxt
         return len(ids), finished
