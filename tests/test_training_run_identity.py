@@ -152,3 +152,22 @@ def test_ship_refuses_a_checkpoint_its_config_does_not_describe(run, checkpoint_
     assert list(checkpoint_folder.iterdir()) == [] and not (tmp_path / "records").exists()
     (out / "config.json").write_text(json.dumps(config))
     assert ship_module.ship(out, records=tmp_path / "records")["deploy_rung"] == "holonomic"
+
+
+def test_a_sweep_restarts_a_start_that_died_before_its_first_checkpoint(tmp_path):
+    """The sweep checks each run's config itself, so a run directory with only the config and logs of
+    the same config starts again (``--overwrite``); one with a best.pt but no latest.pt is refused."""
+    import dataclasses
+
+    from training.sweep import _check_run_dir, make_train_sweep
+
+    (run,) = make_train_sweep({"train": {"n_humans": 2, "rl_episodes": 2}, "grid": {"seed": [0]}}, tmp_path).runs
+    out = Path(run.config.out)
+    out.mkdir(parents=True)
+    assert _check_run_dir(run) == "start"
+    (out / "config.json").write_text(json.dumps(dataclasses.asdict(run.config)))
+    (out / "train.csv").write_text("episodes\n0\n")
+    assert _check_run_dir(run) == "restart"
+    (out / "best.pt").write_bytes(b"a run's best checkpoint")
+    with pytest.raises(ValueError, match="best.pt but no latest.pt"):
+        _check_run_dir(run)
