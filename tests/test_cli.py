@@ -6,6 +6,23 @@ from mjcrowd.cli import main
 from mjcrowd.evaluation.evaluate import EvalSpec, case_seeds, evaluate
 
 
+def parse_eval_args(argv):
+    """``mjcrowd eval`` arguments, parsed and checked as the command does."""
+    from mjcrowd.cli.commands import check_args
+    from mjcrowd.cli.parser import build_parser
+
+    args = build_parser().parse_args(["eval", *argv])
+    check_args(args)
+    return args
+
+
+def eval_request(args):
+    from mjcrowd.evaluation.request import request_from_values
+
+    request = request_from_values(args)
+    return request.spec, list(request.seeds)
+
+
 def _read(path):
     return [json.loads(line) for line in path.read_text().splitlines()]
 
@@ -207,18 +224,6 @@ def test_every_flag_shows_its_default():
 
 
 def test_rule_flags_reach_the_policy_only_when_given(capsys):
-    from mjcrowd.cli.commands import check_args
-    from mjcrowd.cli.parser import build_parser
-    from mjcrowd.evaluation.request import request_from_values
-
-    def parse_eval_args(argv):
-        args = build_parser().parse_args(["eval", *argv])
-        check_args(args)
-        return args
-
-    def eval_request(args):
-        request = request_from_values(args)
-        return request.spec, list(request.seeds)
 
     plain, _ = eval_request(parse_eval_args(["--policy", "sh-sacgnn", "--cases", "1"]))
     # Runs from before the flags keep their policy_kwargs, so their --out directories stay theirs.
@@ -243,18 +248,6 @@ def test_rule_flags_reach_the_policy_only_when_given(capsys):
 
 
 def test_eval_of_a_shipped_checkpoint_runs_on_its_deploy_rung_unless_told(monkeypatch, capsys):
-    from mjcrowd.cli.commands import check_args
-    from mjcrowd.cli.parser import build_parser
-    from mjcrowd.evaluation.request import request_from_values
-
-    def parse_eval_args(argv):
-        args = build_parser().parse_args(["eval", *argv])
-        check_args(args)
-        return args
-
-    def eval_request(args):
-        request = request_from_values(args)
-        return request.spec, list(request.seeds)
     from mjcrowd.evaluation import evaluate as evaluate_module
     from mjcrowd.policies.shipped import CHECKPOINT_DIR
 
