@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mjcrowd.config import HISTORY_LEN  # noqa: E402
 from mjcrowd.policies.networks import NetworkConfig, SacgnnModel  # noqa: E402
 from mjcrowd.rungs import LADDER  # noqa: E402
-from training.collector import VecCollector  # noqa: E402
+from training.sac.collector import VecCollector  # noqa: E402
 
 
 def steps_per_second(collector: VecCollector, act, seconds: float, rng: np.random.Generator) -> float:

@@ -4,7 +4,7 @@
     python benchmarks/train_speed.py --updates-only   # today's vs the fast SAC update only
 
 SAC updates are timed twice in the same process, interleaved: today's update
-(SacAgent(fast=False), the reference) and the fast one (fast=True, what
+(tests/sac_reference.py's ReferenceSacAgent) and the fast one (SacAgent, what
 training uses), on the same weights and batches; with the FLOPs of one update
 (torch.utils.flop_counter) and the ratio to a measured fp32 GEMM peak (2048²).
 
@@ -29,10 +29,14 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mjcrowd.policies.networks import NetworkConfig
-from training.collector import VecCollector
-from training.imitation import collect_demonstrations
-from training.replay import ReplayBuffer
-from training.sac import SacAgent
+from training.sac.collector import VecCollector
+from training.sac.imitation import collect_demonstrations
+from training.sac.replay import ReplayBuffer
+from training.sac.agent import SacAgent
+
+# The reference update lives with the tests it checks the fast one against.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from sac_reference import ReferenceSacAgent  # noqa: E402
 
 
 def _time(fn, seconds: float) -> float:
@@ -70,8 +74,8 @@ def compare_updates(n_humans: int, device: str, seconds: float, sample, rounds: 
     """Today's (reference) and the fast update, same weights, interleaved in rounds."""
     config = NetworkConfig(n_humans=n_humans)
     torch.manual_seed(0)
-    agents = {"today": SacAgent(config, 3e-4, 0.05, 0.99, 0.005, device, fast=False),
-              "fast": SacAgent(config, 3e-4, 0.05, 0.99, 0.005, device, fast=True)}
+    agents = {"today": ReferenceSacAgent(config, 3e-4, 0.05, 0.99, 0.005, device),
+              "fast": SacAgent(config, 3e-4, 0.05, 0.99, 0.005, device)}
     agents["fast"].model.load_state_dict(agents["today"].model.state_dict())
     agents["fast"].target.load_state_dict(agents["today"].target.state_dict())
     batch = sample()

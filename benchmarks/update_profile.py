@@ -10,7 +10,7 @@ depend on the values):
 - the encoder's share of one update: the target encoder's no-grad forward on
   s' plus the online encoder's forward and backward on s, each timed alone on
   the update's own shapes, interleaved with whole updates, divided by the
-  update's time. These are the only encoder passes of ``SacAgent(fast=True)``.
+  update's time. These are the only encoder passes of ``SacAgent``.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from torch.profiler import ProfilerActivity, profile
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mjcrowd.policies.networks import NetworkConfig, encode_fast  # noqa: E402
-from training.replay import ReplayBuffer  # noqa: E402
-from training.sac import SacAgent  # noqa: E402
+from training.sac.replay import ReplayBuffer  # noqa: E402
+from training.sac.agent import SacAgent  # noqa: E402
 
 
 def random_replay(n_humans: int, rng: np.random.Generator, size: int = 4096) -> ReplayBuffer:
@@ -92,7 +92,7 @@ def main() -> None:
     for n in args.humans:
         torch.manual_seed(0)
         rng = np.random.default_rng(0)
-        agent = SacAgent(NetworkConfig(n_humans=n), 3e-4, 0.05, 0.99, 0.005, "cpu", fast=True)
+        agent = SacAgent(NetworkConfig(n_humans=n), 3e-4, 0.05, 0.99, 0.005, "cpu")
         replay = random_replay(n, rng)
         sample = lambda: replay.sample(256, rng)  # noqa: E731
         update_ms, encoder_ms, share = encoder_share(agent, sample)

@@ -232,7 +232,7 @@ class SacgnnModel(nn.Module):
 # ---------------------------------------------------------------------------
 # Training-only fast path. Same maths as the forwards above, different
 # arithmetic (summation order), so it is NOT used by ``decide()`` or anything
-# that evaluates a checkpoint: only ``training/sac.py``'s update calls it.
+# that evaluates a checkpoint: only ``training/sac/agent.py``'s update calls it.
 # Masks as ``StateEncoder.forward``: a masked agent gets no attention.
 # ---------------------------------------------------------------------------
 
