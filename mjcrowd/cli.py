@@ -242,7 +242,7 @@ def parse_eval_args(argv: list[str]) -> argparse.Namespace:
 
 def _cmd_eval(args) -> int:
     from mjcrowd.evaluation.evaluate import evaluate
-    from mjcrowd.evaluation.metrics import format_table
+    from mjcrowd.evaluation.report import format_table
 
     deploy_rung = take_deploy_rung(args)
     if deploy_rung is not None:
@@ -264,6 +264,7 @@ def _cmd_eval(args) -> int:
 def _cmd_gap(args) -> int:
     from mjcrowd.evaluation.evaluate import case_seeds
     from mjcrowd.evaluation.gap import run_gap
+    from mjcrowd.evaluation.report import present_gap
 
     seeds = case_seeds(args.split, args.cases, args.seed_start)
     env_kwargs = _env_kwargs(args)
@@ -275,10 +276,10 @@ def _cmd_gap(args) -> int:
     # reference keeps the robot's body (footprint) and nothing else.
     mujoco_only = {k: env_kwargs.pop(k) for k in _GAP_MUJOCO_ONLY if k in env_kwargs}
     mujoco_only = {k: v for k, v in mujoco_only.items() if v is not None and v != 0}
-    _, _, table = run_gap(args.policy, _policy_kwargs(args), env_kwargs, seeds, args.out, args.workers,
-                          progress=not args.quiet, overwrite=args.overwrite,
-                          world_kwargs={"mujoco": mujoco_only} if mujoco_only else None)
-    print(table)
+    gap = run_gap(args.policy, _policy_kwargs(args), env_kwargs, seeds, args.out, args.workers,
+                  progress=not args.quiet, overwrite=args.overwrite,
+                  world_kwargs={"mujoco": mujoco_only} if mujoco_only else None)
+    print(present_gap(gap, seeds, args.out))
     if args.out:
         print(f"wrote {args.out}/holonomic, {args.out}/mujoco and {args.out}/gap.json")
     return 0
@@ -290,6 +291,7 @@ _GAP_MUJOCO_ONLY = ("actuation_delay", "observation_delay", "randomisation", "pe
 def _cmd_ladder(args) -> int:
     from mjcrowd.evaluation.evaluate import case_seeds
     from mjcrowd.evaluation.ladder import run_ladder
+    from mjcrowd.evaluation.report import present_ladder
     from mjcrowd.rungs import LADDER, factor_rungs, parse_factors
 
     given = [f"--{name.replace('_', '-')}" for name in ("world", "actuation_delay", "observation_delay",
@@ -302,10 +304,10 @@ def _cmd_ladder(args) -> int:
     seeds = case_seeds(args.split, args.cases, args.seed_start)
     env_kwargs = {k: v for k, v in _env_kwargs(args).items() if k not in _RUNG_FIELDS}
     rungs, mode = (factor_rungs(factors), "factors") if factors else (LADDER, "ladder")
-    _, table = run_ladder(args.policy, _policy_kwargs(args), env_kwargs, seeds, args.out, rungs=rungs,
-                          footprint=args.footprint, workers=args.workers, progress=not args.quiet,
-                          overwrite=args.overwrite, mode=mode)
-    print(table)
+    ladder = run_ladder(args.policy, _policy_kwargs(args), env_kwargs, seeds, args.out, rungs=rungs,
+                        footprint=args.footprint, workers=args.workers, progress=not args.quiet,
+                        overwrite=args.overwrite, mode=mode)
+    print(present_ladder(ladder, args.out))
     if args.out:
         print(f"wrote {args.out}/<rung>/, {os.path.join(args.out, 'ladder.json')} and ladder.png")
     return 0
@@ -376,23 +378,23 @@ def _cmd_plot(args) -> int:
 def _cmd_report(args) -> int:
     from mjcrowd.evaluation.report import write_report
 
-    text, figure = write_report(args.dir)
-    print(text)
-    figures = [str(figure)] + [os.path.join(args.dir, name) for name in ("ladder.png",)
-                               if os.path.join(args.dir, name) != str(figure)
-                               and os.path.exists(os.path.join(args.dir, name))]
-    print(f"wrote {os.path.join(args.dir, 'report.md')} and {' and '.join(figures)}")
-    return 0
+    report = write_report(args.dir, baseline=args.baseline)
+    print(report.text)
+    for skipped in report.skipped:
+        print(f"mjcrowd: skipped {skipped}", file=sys.stderr)
+    print(report.describe())
+    return 1 if report.skipped and not args.skip_bad else 0
 
 
 def _cmd_sweep(args) -> int:
-    from mjcrowd.evaluation.sweep import default_out, format_sweep_table, load_sweep, run_sweep
+    from mjcrowd.evaluation.report import format_sweep_table
+    from mjcrowd.evaluation.sweep import default_out, load_sweep, run_sweep
 
     sweep = load_sweep(args.spec)
     out = args.out or default_out(sweep)
     result = run_sweep(sweep, out, cpus=args.cpus, address=args.address, overwrite=args.overwrite,
                        progress=not args.quiet)
-    print(format_sweep_table(result))
+    print(format_sweep_table(result.summaries))
     print(f"wrote {os.path.join(out, '<cell>')}/ ({len(result.summaries)} cells) and "
           f"{os.path.join(out, 'sweep.csv')}; {len(result.ran)} chunks played, {len(result.skipped)} on file")
     return 0
@@ -556,6 +558,11 @@ def build_parser(parser_class: type[_Parser] = _Parser) -> argparse.ArgumentPars
 
     report = sub.add_parser("report", help="Tables I and II, the gap table and the ladder tables from a directory's runs")
     report.add_argument("--dir", default="outputs/eval", help="directory whose */gap.json (and */ladder.json) to gather")
+    report.add_argument("--baseline", default=None, metavar="NAME",
+                        help="compare every policy with this one, case by case (a row label or a policy name; "
+                             "default: the SACGNN family with each other)")
+    report.add_argument("--skip-bad", action="store_true",
+                        help="exit 0 even if some files could not be read (they are listed either way)")
     report.set_defaults(func=_cmd_report)
     return parser
 

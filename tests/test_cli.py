@@ -251,7 +251,7 @@ def test_eval_of_a_shipped_checkpoint_runs_on_its_deploy_rung_unless_told(monkey
     played = []
     monkeypatch.setattr(evaluate_module, "evaluate",
                         lambda spec, seeds, **_: played.append(spec) or ([], {"success_rate": 1.0}))
-    monkeypatch.setattr("mjcrowd.evaluation.metrics.format_table", lambda rows: rows[0][0])
+    monkeypatch.setattr("mjcrowd.evaluation.report.format_table", lambda rows: rows[0][0])
     assert main(["eval", "--policy", "sh-sacgnn", "--trained-world", "mujoco", "--cases", "1", "--quiet"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0] == ("sh-sacgnn trained on mujoco: evaluating on its deploy rung mujoco "

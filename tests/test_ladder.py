@@ -10,7 +10,8 @@ from mjcrowd import rungs
 from mjcrowd.cli import main
 from mjcrowd.config import EnvConfig
 from mjcrowd.env import CrowdNavEnv
-from mjcrowd.evaluation.ladder import load_ladder_runs, run_ladder
+from mjcrowd.evaluation.ladder import run_ladder
+from mjcrowd.evaluation.report import format_ladder_table, load_ladder_runs, write_report
 from mjcrowd.evaluation.rollout import run_episode
 from mjcrowd.policies import make_policy
 from mjcrowd.robots.scout_mini.constants import CIRCUMSCRIBED_RADIUS
@@ -60,7 +61,7 @@ def test_real_true_pose_is_real_with_an_exact_pose_and_nothing_else():
 def test_a_user_rung_needs_no_package_edit(tmp_path):
     slow = rungs.RUNGS["unicycle"].with_factors(name="unicycle+slow", actuation_delay=0.05, adds="50 ms")
     assert rungs.RUNGS["unicycle"].differences(slow) == ["delay"]
-    payload, _ = run_ladder("straight", {}, {"n_humans": 5}, SEEDS[:1], tmp_path / "own",
+    payload = run_ladder("straight", {}, {"n_humans": 5}, SEEDS[:1], tmp_path / "own",
                             rungs=[rungs.RUNGS["unicycle"], slow], workers=1, progress=False)
     assert [row["name"] for row in payload["rungs"]] == ["unicycle", "unicycle+slow"]
     assert (tmp_path / "own" / "unicycle+slow" / "episodes.jsonl").exists()
@@ -89,8 +90,9 @@ def test_tiny_ladder_writes_ladder_json_and_resumes(tmp_path):
     out = tmp_path / "ladders"
     payloads = {}
     for policy in ("orca", "straight"):
-        payloads[policy], table = run_ladder(policy, {}, {"n_humans": 5}, SEEDS, out / policy, rungs=small,
-                                             workers=1, progress=False)
+        payloads[policy] = run_ladder(policy, {}, {"n_humans": 5}, SEEDS, out / policy, rungs=small,
+                                      workers=1, progress=False)
+        table = format_ladder_table(payloads[policy])
         assert "holonomic+footprint" in table and "radius (m)" in table
     saved = json.loads((out / "orca" / "ladder.json").read_text())
     assert {"mode", "policy", "policy_kwargs", "env_kwargs", "humans", "robot_visible", "footprint", "cases",
@@ -109,12 +111,13 @@ def test_tiny_ladder_writes_ladder_json_and_resumes(tmp_path):
     assert second["change"]["compared_to"] == "holonomic"
     assert second["change"]["success_rate"] == pytest.approx(
         second["summary"]["success_rate"] - saved["rungs"][0]["summary"]["success_rate"])
-    # Several ladder runs in one folder: one figure with a line each.
-    assert (out / "orca" / "ladder.png").exists() and (out / "ladder.png").exists()
+    # The runner writes inside OUT only; one figure over several ladders is the report's.
+    assert not (out / "ladder.png").exists() and not (out / "orca" / "ladder.png").exists()
     assert [r["policy"] for r in load_ladder_runs(out)] == ["orca", "straight"]
+    assert write_report(out).figures == [out / "ladder.png"] and (out / "ladder.png").stat().st_size > 0
     # Resumes without redoing work: the episodes files are untouched.
     before = _episodes(out / "orca")
-    again, _ = run_ladder("orca", {}, {"n_humans": 5}, SEEDS, out / "orca", rungs=small, workers=1, progress=False)
+    again = run_ladder("orca", {}, {"n_humans": 5}, SEEDS, out / "orca", rungs=small, workers=1, progress=False)
     assert _episodes(out / "orca") == before
     assert json.dumps(again["rungs"]) == json.dumps(payloads["orca"]["rungs"])  # NaN-safe
     # A different run in the same folder is refused, naming the rung folders, and nothing is lost.
@@ -144,6 +147,9 @@ def test_ladder_cli_runs_factors_and_refuses_bad_names(tmp_path, capsys):
     saved = json.loads((out / "ladder.json").read_text())
     assert saved["mode"] == "factors" and [r["name"] for r in saved["rungs"]] == ["bare-mujoco", "mujoco+footprint"]
     assert saved["rungs"][1]["change"]["compared_to"] == "bare-mujoco"
+    # The command presents the run inside OUT (table and figure), never beside it.
+    assert (out / "ladder.txt").read_text().startswith("sim-to-real ladder: straight to goal")
+    assert (out / "ladder.png").stat().st_size > 0 and not (tmp_path / "ladder.png").exists()
     for bad, message in ((["--factors", "delay,wind"], "unknown factor 'wind'"),
                          (["--world", "mujoco"], "--world is not taken"),
                          (["--rung", "real"], "--rung is not taken")):

@@ -3,12 +3,11 @@ import json
 import pytest
 
 from mjcrowd.cli import main
-from mjcrowd.evaluation.gap import run_gap
-from mjcrowd.evaluation.paper_results import PAPER_TABLES
-from mjcrowd.evaluation.gap import pair_statistics
+from mjcrowd.evaluation.gap import pair_statistics, run_gap
 from mjcrowd.evaluation.metrics import EpisodeRecord, summarize
-from mjcrowd.evaluation.report import gap_comparison, load_gap_runs, policy_comparisons, policy_label, write_report
-from mjcrowd.evaluation.run_dir import read_episodes
+from mjcrowd.evaluation.records import read_episodes
+from mjcrowd.evaluation.report import (
+    PAPER_TABLES, gap_comparison, load_gap_runs, policy_comparisons, policy_label, write_report)
 from mjcrowd.evaluation.statistics import format_p, mcnemar_exact, paired_records, wilson_interval
 
 
@@ -22,8 +21,9 @@ def gap_dir(tmp_path_factory):
 
 
 def test_report_gathers_every_gap_run_into_the_paper_tables(gap_dir):
-    text, figure = write_report(gap_dir)
-    assert figure.exists() and figure.stat().st_size > 0
+    report = write_report(gap_dir)
+    text, figure = report.text, report.figures[0]
+    assert figure.exists() and figure.stat().st_size > 0 and report.skipped == [] and report.removed == []
     assert (gap_dir / "report.md").read_text() == text
     tables, gap = text.split("## The sim-to-real gap")
     table_one, table_two = tables.split("### Table II")
@@ -106,7 +106,7 @@ def test_gap_and_policies_are_paired_comparisons_on_the_same_cases(tmp_path):
     assert cells[6].startswith(f"{(11 - 7) / 12:+.3f} [")
     mujoco = next(line for line in table.splitlines() if line.startswith("| 5 | MuJoCo |"))
     assert mujoco.split(" | ")[7] == "6 / 1"  # SH-SACGNN alone on cases 0-5, SACGNN alone on case 11
-    text, _ = write_report(tmp_path)
+    text = write_report(tmp_path).text
     assert "## The learned policies compared, case by case" in text and table in text
     # Runs on different cases are not paired.
     (tmp_path / "sh-sacgnn_h5" / "mujoco" / "episodes.jsonl").write_text(

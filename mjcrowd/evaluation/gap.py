@@ -17,7 +17,8 @@ import numpy as np
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.evaluate import EvalSpec, evaluate
-from mjcrowd.evaluation.metrics import OUTCOMES, TABLE_COLUMNS, EpisodeRecord
+from mjcrowd.evaluation.metrics import OUTCOMES, EpisodeRecord
+from mjcrowd.evaluation.records import GAP_FILE, GAP_TABLE_FILE
 
 WORLD_PAIR = ("holonomic", "mujoco")
 
@@ -61,41 +62,12 @@ def pair_statistics(holonomic: list[EpisodeRecord], mujoco: list[EpisodeRecord])
     }
 
 
-def format_gap_table(label: str, summaries: dict[str, dict], pairs: dict) -> str:
-    h, m = summaries["holonomic"], summaries["mujoco"]
-    lines = [f"sim-to-real gap: {label}", f"{'metric':<28}{'holonomic':>11}{'mujoco':>11}{'delta':>11}"]
-    for name, key, fmt in TABLE_COLUMNS:
-        a, b = h[key], m[key]
-        delta = b - a
-        lines.append(f"{name:<28}{fmt.format(a):>11}{fmt.format(b):>11}{fmt.format(delta):>11}")
-    lines.append("")
-    lines.append(f"{'outcome agreement':<28}{pairs['outcome_agreement']:>11.3f}   (same outcome, case by case)")
-    changed = {k: v for k, v in pairs["confusion"].items() if v and k.split("->")[0] != k.split("->")[1]}
-    lines.append(f"{'outcome changes':<28}   " + (", ".join(f"{k} {v}" for k, v in changed.items()) or "none"))
-    rows = [
-        ("path length ratio", "path_length_ratio", "{:.3f}", "mujoco / holonomic, cases both succeed"),
-        ("nav time delta (s)", "nav_time_delta", "{:+.2f}", "cases both succeed"),
-        ("tracking error mean (m)", "tracking_error_mean", "{:.3f}", "commanded point vs position one step later"),
-        ("tracking error max (m)", "tracking_error_max", "{:.3f}", ""),
-        ("turn rate mean (rad/s)", "omega_mean", "{:.2f}", "|yaw rate|"),
-        ("turn rate max (rad/s)", "omega_max", "{:.2f}", ""),
-        ("wheel speed mean (rad/s)", "wheel_speed_mean", "{:.1f}", "|measured wheel speed|"),
-        ("wheel speed max (rad/s)", "wheel_speed_max", "{:.1f}", ""),
-        ("max human speed (m/s)", "human_speed_max", "{:.2f}", ""),
-        ("episodes with contact", "episodes_with_contact", "{:.3f}", "robot and human geoms touched"),
-        ("episodes with disc overlap", "episodes_with_disc_overlap", "{:.3f}", "benchmark discs (0.3 m) overlapped"),
-        ("collisions with contact", "collisions_with_contact", "{:d}", "of the MuJoCo collisions"),
-        ("collisions, disc only", "collisions_disc_only", "{:d}", "no geom contact"),
-    ]
-    for name, key, fmt, note in rows:
-        lines.append(f"{name:<28}{fmt.format(pairs[key]):>11}   {note}")
-    return "\n".join(lines)
-
-
 def run_gap(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[int], out_dir: str | Path | None,
             workers: int = 2, progress: bool = True, overwrite: bool = False,
-            world_kwargs: dict[str, dict] | None = None) -> tuple[dict, dict, str]:
-    """Evaluate in both worlds; returns (summaries by world, pair statistics, table).
+            world_kwargs: dict[str, dict] | None = None) -> dict:
+    """Evaluate in both worlds; returns the gap.json payload: the summaries by
+    world and the pair statistics (``mjcrowd.evaluation.report.present_gap``
+    prints it).
 
     ``world_kwargs``: env arguments for one world only, by world (``mjcrowd
     gap --rung``: the rung's delays, randomisation and perception go to the
@@ -116,22 +88,18 @@ def run_gap(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[int]
     for world, spec in specs.items():
         sub = None if out_dir is None else Path(out_dir) / world
         records[world], summaries[world] = evaluate(spec, seeds, sub, workers, progress, overwrite)
-    pairs = pair_statistics(records["holonomic"], records["mujoco"])
-    label = f"{policy}, {env_kwargs.get('n_humans', 5)} humans, {len(seeds)} cases (seeds {seeds[0]}-{seeds[-1]})"
-    table = format_gap_table(label, summaries, pairs)
+    payload = {"policy": policy, "policy_kwargs": policy_kwargs, "env_kwargs": env_kwargs,
+               "summaries": summaries, "pairs": pair_statistics(records["holonomic"], records["mujoco"])}
+    if world_kwargs:
+        payload["world_env_kwargs"] = {world: specs[world].to_json()["env_kwargs"] for world in extra}
     if out_dir is not None:
-        payload = {"policy": policy, "policy_kwargs": policy_kwargs, "env_kwargs": env_kwargs,
-                   "summaries": summaries, "pairs": pairs}
-        if world_kwargs:
-            payload["world_env_kwargs"] = {world: specs[world].to_json()["env_kwargs"] for world in extra}
-        atomic_write_text(Path(out_dir) / "gap.json", json.dumps(payload, indent=2))
-        atomic_write_text(Path(out_dir) / "gap.txt", table + "\n")
-    return summaries, pairs, table
+        atomic_write_text(Path(out_dir) / GAP_FILE, json.dumps(payload, indent=2))
+    return payload
 
 
 def _check_gap_dir(out: Path, specs: dict[str, EvalSpec], seeds: list[int], overwrite: bool) -> None:
     run_dir.usable_dir(out)
     if run_dir.check([(out / world, spec.to_json(), seeds) for world, spec in specs.items()], overwrite):
         # The old gap table must not outlive the runs it came from.
-        for name in ("gap.json", "gap.txt"):
+        for name in (GAP_FILE, GAP_TABLE_FILE):
             (out / name).unlink(missing_ok=True)

@@ -3,10 +3,12 @@
 Every rung (``mjcrowd.rungs``) is one ``evaluate`` run into ``OUT/<rung>/``
 (the same files as ``mjcrowd eval``, so it resumes, and another run there is
 refused unless ``overwrite``); all of them are checked before any is played.
-``OUT/ladder.json`` then holds each rung's summary, its change from the rung
+````OUT/ladder.json`` then holds each rung's summary, its change from the rung
 before (success with a paired 95 % interval: the same cases), the robot
 radius it used and, with perception, the tracking metrics summed over its
-episodes; ``ladder.txt`` the printed table and ``ladder.png`` success per rung.
+episodes. The report makes ``ladder.txt`` (the printed table) and
+``ladder.png`` (success per rung) of it; ``mjcrowd report --dir PARENT``
+draws several ladders in one figure.
 
 The robot's radius. ORCA and the straight policy take the chassis's true
 radius from ``holonomic+footprint`` on. A trained policy takes the radius of
@@ -22,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 
 from mjcrowd.atomic import atomic_write_text
@@ -30,13 +31,15 @@ from mjcrowd.config import EnvConfig
 from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.evaluate import EvalSpec, evaluate
 from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.evaluation.records import LADDER_FIGURE_FILE, LADDER_FILE, LADDER_TABLE_FILE
 from mjcrowd.evaluation.statistics import paired_records
 from mjcrowd.perception.metrics import TOTALS, summarise
 from mjcrowd.policies import make_policy
 from mjcrowd.rungs import LADDER, Rung, factor_rungs, for_policy
 
-LADDER_FILE = "ladder.json"
-OUTPUT_FILES = (LADDER_FILE, "ladder.txt", "ladder.png")
+# Beside the rungs: this run's ladder.json, and the table and figure the report
+# makes of it (``mjcrowd.evaluation.report.present_ladder``).
+OUTPUT_FILES = (LADDER_FILE, LADDER_TABLE_FILE, LADDER_FIGURE_FILE)
 PERCEPTION_KEYS = ("recall", "position_rmse", "velocity_rmse", "id_switches", "false_tracks")
 
 
@@ -90,8 +93,10 @@ def perception_summary(records: list[EpisodeRecord]) -> dict | None:
 
 def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[int], out_dir: str | Path | None,
                rungs=LADDER, footprint: bool | None = None, workers: int = 2, progress: bool = True,
-               overwrite: bool = False, mode: str = "ladder") -> tuple[dict, str]:
-    """Play every rung on ``seeds``; returns (the ladder.json payload, the table).
+               overwrite: bool = False, mode: str = "ladder") -> dict:
+    """Play every rung on ``seeds``; returns the ladder.json payload (written
+    to ``out_dir``; ``mjcrowd.evaluation.report.present_ladder`` makes its
+    table and figure).
 
     ``rungs``: ``Rung`` objects in order (default: the ladder); ``mode``
     "ladder" compares each rung with the one before, "factors" each with the
@@ -158,124 +163,12 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
         "seeds": [seeds[0], seeds[-1]],
         "rungs": rows,
     }
-    table = format_ladder_table(payload)
     if out is not None:
+        # Only inside OUT: the figure over several ladders is `mjcrowd report --dir PARENT`'s.
         atomic_write_text(out / LADDER_FILE, json.dumps(payload, indent=2))
-        atomic_write_text(out / "ladder.txt", table + "\n")
-        plot_ladder([payload], out / "ladder.png")
-        siblings = load_ladder_runs(out.parent, required=False)
-        if len(siblings) > 1:
-            plot_ladder(siblings, out.parent / "ladder.png")
-    return payload, table
+    return payload
 
 
 def factors_ladder(factors) -> tuple[Rung, ...]:
     """``bare-mujoco`` and each factor alone on it (run with ``mode="factors"``)."""
     return factor_rungs(factors)
-
-
-# -- tables and figure ------------------------------------------------------------
-
-
-def _fmt(value, spec: str) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return spec.format(value)
-
-
-def ladder_label(run: dict) -> str:
-    from mjcrowd.evaluation.report import policy_label
-
-    label = policy_label(run["policy"], run["policy_kwargs"])
-    if run.get("robot_visible"):
-        label += " (robot visible)"
-    return label
-
-
-def ladder_cells(row: dict) -> list[str]:
-    """The cells of one rung: radius, outcomes, change, perception metrics."""
-    s, c, p = row["summary"], row["change"], row["perception"] or {}
-    change = "" if c is None else f"{c['success_rate']:+.3f} ± {1.96 * c['success_rate_se']:.3f}"
-    name = row["name"] if row["same_as"] is None else f"{row['name']} (= {row['same_as']})"
-    return [name, f"{row['robot_radius']:.3f}", f"{s['success_rate']:.3f}", change or "-",
-            f"{s['collision_rate']:.3f}", _fmt(None if c is None else c["collision_rate"], "{:+.3f}"),
-            f"{s['timeout_rate']:.3f}", _fmt(s["nav_time"], "{:.2f}"),
-            _fmt(p.get("recall"), "{:.3f}"), _fmt(p.get("position_rmse"), "{:.3f}"),
-            _fmt(p.get("velocity_rmse"), "{:.3f}"), _fmt(p.get("id_switches"), "{:d}"),
-            _fmt(p.get("false_tracks"), "{:d}")]
-
-
-LADDER_HEADERS = ["rung", "radius (m)", "success", "Δ success (95 %)", "collision", "Δ collision", "timeout",
-                  "time (s)", "recall", "pos RMSE (m)", "vel RMSE (m/s)", "id switches", "false tracks"]
-
-
-def _caption(run: dict) -> str:
-    what = "each factor alone vs bare-mujoco" if run["mode"] == "factors" else "each rung vs the one before"
-    return (f"sim-to-real ladder: {ladder_label(run)}, {run['humans']} humans, {run['cases']} cases "
-            f"(seeds {run['seeds'][0]}-{run['seeds'][1]}); Δ: {what}, paired by case; "
-            f"robot radius: {run['footprint']['why']}")
-
-
-def format_ladder_table(run: dict) -> str:
-    body = [ladder_cells(row) for row in run["rungs"]]
-    widths = [max(len(h), *(len(r[i]) for r in body)) for i, h in enumerate(LADDER_HEADERS)]
-    line = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w)
-                                   for i, (c, w) in enumerate(zip(cells, widths)))
-    rows = [line(LADDER_HEADERS), line(["-" * w for w in widths])] + [line(r) for r in body]
-    return "\n".join([_caption(run), *rows])
-
-
-def ladder_markdown(run: dict) -> str:
-    out = [f"*{_caption(run)}*", "", "| " + " | ".join(LADDER_HEADERS) + " |", "|" + "---|" * len(LADDER_HEADERS)]
-    out += ["| " + " | ".join(ladder_cells(row)) + " |" for row in run["rungs"]]
-    return "\n".join(out)
-
-
-def load_ladder_runs(directory: str | Path, required: bool = True) -> list[dict]:
-    """Every ``*/ladder.json`` below ``directory`` (one level), sorted by crowd size and policy."""
-    from mjcrowd.evaluation.report import _ORDER
-
-    runs = []
-    for path in sorted(Path(directory).glob(f"*/{LADDER_FILE}")):
-        try:
-            runs.append(json.loads(path.read_text()))
-        except (OSError, json.JSONDecodeError):
-            continue
-    if required and not runs:
-        raise ValueError(f"no {LADDER_FILE} under {directory}; run `mjcrowd ladder --out {directory}/NAME ...` first")
-
-    def key(run):
-        rank = _ORDER.index(run["policy"]) if run["policy"] in _ORDER else len(_ORDER)
-        return run["mode"], run["humans"], rank, ladder_label(run)
-    return sorted(runs, key=key)
-
-
-def plot_ladder(runs: list[dict], path: str | Path) -> Path:
-    """Success per rung, one line per run (policy), one panel per crowd size and mode."""
-    from matplotlib.figure import Figure
-
-    panels: dict[tuple, list[dict]] = {}
-    for run in runs:
-        panels.setdefault((run["mode"], run["humans"]), []).append(run)
-    fig = Figure(figsize=(7.5, 3.6 * len(panels)), layout="constrained")
-    axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
-    for ax, ((mode, humans), group) in zip(axes, panels.items()):
-        names = list(dict.fromkeys(row["name"] for run in group for row in run["rungs"]))
-        x = {name: i for i, name in enumerate(names)}
-        for run in group:
-            xs = [x[row["name"]] for row in run["rungs"]]
-            ys = [row["summary"]["success_rate"] for row in run["rungs"]]
-            radii = "/".join(dict.fromkeys(f"{row['robot_radius']:.2f}" for row in run["rungs"]))
-            ax.plot(xs, ys, marker="o", label=f"{ladder_label(run)}, robot radius {radii} m")
-        ax.set_xticks(range(len(names)), names, fontsize=8, rotation=20)
-        ax.set_ylim(0, 1.05)
-        ax.set_ylabel("success rate")
-        cases = sorted({run["cases"] for run in group})
-        what = "single factors on bare MuJoCo" if mode == "factors" else "the sim-to-real ladder"
-        ax.set_title(f"{what}: {humans} humans, {'/'.join(map(str, cases))} cases", fontsize=10)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower left")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path

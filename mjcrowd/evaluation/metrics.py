@@ -1,4 +1,5 @@
-"""Per-episode records, their aggregation, and the paper-style table.
+"""Per-episode records and their aggregation (the tables are the report's:
+``mjcrowd.evaluation.report.tables``).
 
 Aggregates follow CrowdNav's explorer: rates over all episodes, navigation
 time over successful episodes only, discomfort frequency = discomfort steps /
@@ -81,35 +82,3 @@ def summarize(records: list[EpisodeRecord]) -> dict:
         "human_collisions": sum(r.human_collisions for r in records),
         "mean_return": _mean(r.return_ for r in records),
     }
-
-
-TABLE_COLUMNS = (
-    ("success", "success_rate", "{:.3f}"),
-    ("collision", "collision_rate", "{:.3f}"),
-    ("timeout", "timeout_rate", "{:.3f}"),
-    ("time (s)", "nav_time", "{:.2f}"),
-    ("discomfort", "discomfort_frequency", "{:.3f}"),
-    ("d_min disc. (m)", "discomfort_mean_d_min", "{:.3f}"),
-    ("path (m)", "path_length", "{:.2f}"),
-    ("h-h coll.", "human_collisions", "{:d}"),
-)
-
-
-def format_table(rows: list[tuple[str, dict]]) -> str:
-    """A fixed-width table, one row per (label, summary)."""
-    headers = ["method"] + [c[0] for c in TABLE_COLUMNS]
-    body = [
-        [label] + [fmt.format(summary[key]) for _, key, fmt in TABLE_COLUMNS]
-        for label, summary in rows
-    ]
-    widths = [max(len(h), *(len(r[i]) for r in body)) for i, h in enumerate(headers)]
-    line = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))
-    return "\n".join([line(headers), line(["-" * w for w in widths])] + [line(r) for r in body])
-
-
-def format_markdown(rows: list[tuple[str, dict]]) -> str:
-    headers = ["method"] + [c[0] for c in TABLE_COLUMNS]
-    out = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    for label, summary in rows:
-        out.append("| " + " | ".join([label] + [fmt.format(summary[key]) for _, key, fmt in TABLE_COLUMNS]) + " |")
-    return "\n".join(out)

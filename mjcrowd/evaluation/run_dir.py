@@ -20,10 +20,8 @@ from pathlib import Path
 from mjcrowd.atomic import atomic_write, atomic_write_text
 from mjcrowd.config import EnvConfig
 from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.evaluation.records import EPISODES_FILE, SPEC_FILE, SUMMARY_FILE, read_episodes
 
-SPEC_FILE = "spec.json"
-EPISODES_FILE = "episodes.jsonl"
-SUMMARY_FILE = "summary.json"
 RUN_FILES = (SPEC_FILE, EPISODES_FILE, SUMMARY_FILE)
 
 
@@ -45,22 +43,6 @@ def usable_dir(path: str | Path) -> Path:
     except OSError as error:
         raise RunDirError(f"cannot write to output directory {path}: {error.strerror or error}") from None
     return path
-
-
-def read_episodes(path: str | Path) -> dict[int, EpisodeRecord]:
-    """The episodes in an ``episodes.jsonl``, by seed; a torn last line is skipped."""
-    path = Path(path)
-    if not path.exists():
-        return {}
-    done = {}
-    for line in path.read_text().splitlines():
-        if line.strip():
-            try:
-                record = EpisodeRecord.from_json(json.loads(line))
-            except (json.JSONDecodeError, TypeError, KeyError):
-                continue  # a line cut short by an interruption
-            done[record.seed] = record
-    return done
 
 
 def format_seeds(seeds: Iterable[int]) -> str:

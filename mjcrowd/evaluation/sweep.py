@@ -77,7 +77,7 @@ from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation import run_dir
 from mjcrowd.evaluation.evaluate import EvalSpec, play, write_summary
 from mjcrowd.evaluation.metrics import OUTCOMES, EpisodeRecord
-from mjcrowd.evaluation.statistics import format_rate, rate_interval
+from mjcrowd.evaluation.statistics import rate_interval
 
 SWEEP_FILE = "sweep.json"
 TABLE_FILE = "sweep.csv"
@@ -520,13 +520,3 @@ def sweep_csv(sweep: Sweep, result: SweepResult, stored: dict[str, dict[str, dic
             row[f"{outcome}_low"], row[f"{outcome}_high"] = rate_interval(rate, s["episodes"])
         writer.writerow(row)
     return buffer.getvalue()
-
-
-def format_sweep_table(result: SweepResult) -> str:
-    """The printed table: each cell's rates with Wilson 95 % intervals."""
-    headers = ["cell", "episodes", "success (95 %)", "collision (95 %)", "timeout (95 %)", "time (s)"]
-    body = [[name, str(s["episodes"]), *(format_rate(s[f"{o}_rate"], s["episodes"]) for o in OUTCOMES),
-             f"{s['nav_time']:.2f}"] for name, s in result.summaries.items()]
-    widths = [max(len(h), *(len(r[i]) for r in body)) if body else len(h) for i, h in enumerate(headers)]
-    line = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))
-    return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in body)])
