@@ -184,3 +184,22 @@ def test_rung_flags_resolve_to_env_kwargs():
     # A trained policy takes a rung at its checkpoint's radius, unless --footprint.
     sh = lambda *argv: _env_kwargs(build_parser().parse_args(["eval", "--policy", "sh-sacgnn", *argv]))
     assert sh("--rung", "mujoco")["footprint"] is False and sh("--rung", "mujoco", "--footprint")["footprint"]
+
+
+def test_a_ladder_run_never_reads_or_writes_beside_its_out(tmp_path, capsys):
+    """Issue 23 item 5: a sibling ladder.json of another schema, and a user's
+    PARENT/ladder.png, are none of the ladder's business; the figure over
+    siblings is `mjcrowd report --dir PARENT`'s."""
+    (tmp_path / "older").mkdir()
+    (tmp_path / "older" / "ladder.json").write_text(json.dumps({"schema": 0, "rungs": {"holonomic": 0.9}}))
+    (tmp_path / "ladder.png").write_bytes(b"the user's own figure")
+    out = tmp_path / "straight"
+    argv = ["ladder", "--policy", "straight", "--cases", "1", "--quiet", "--workers", "1", "--factors", "footprint"]
+    for _ in range(2):  # the first run, and a second beside a sibling that is now a ladder too
+        assert main([*argv, "--out", str(out)]) == 0
+        assert (tmp_path / "ladder.png").read_bytes() == b"the user's own figure"
+        out = tmp_path / "straight-again"
+    capsys.readouterr()
+    assert main(["report", "--dir", str(tmp_path)]) == 1
+    assert f"skipped {tmp_path / 'older' / 'ladder.json'}: not a ladder.json this report reads" in capsys.readouterr().err
+    assert (tmp_path / "ladder.png").read_bytes().startswith(b"\x89PNG")  # the report's, over both ladders

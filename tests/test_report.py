@@ -112,3 +112,138 @@ def test_gap_and_policies_are_paired_comparisons_on_the_same_cases(tmp_path):
     (tmp_path / "sh-sacgnn_h5" / "mujoco" / "episodes.jsonl").write_text(
         json.dumps(_record(99, s).to_json()) + "\n")
     assert "| 5 | MuJoCo |" not in policy_comparisons(load_gap_runs(tmp_path))
+
+
+def _fake_ladder_run(root, name: str, policy: str = "straight") -> None:
+    """A ladder run's ladder.json, written by hand: one rung."""
+    summary = summarize([_record(0, "success"), _record(1, "collision")])
+    rung = {"name": "holonomic", "adds": "", "factors": [], "world": "holonomic", "footprint": False,
+            "robot_radius": 0.3, "dir": "holonomic", "same_as": None, "summary": summary, "change": None,
+            "perception": None}
+    payload = {"mode": "ladder", "policy": policy, "policy_kwargs": {}, "env_kwargs": {}, "humans": 5,
+               "robot_visible": False, "footprint": {"uses_true_radius": True, "why": "the true radius"},
+               "cases": 2, "seeds": [0, 1], "rungs": [rung]}
+    (root / name).mkdir(parents=True)
+    (root / name / "ladder.json").write_text(json.dumps(payload))
+
+
+S, C, T = "success", "collision", "timeout"
+_TWELVE = {"holonomic": [S] * 6 + [C] * 6, "mujoco": [S] * 3 + [C] * 9}
+
+
+def _truncated(root, name: str, file: str) -> str:
+    text = (root / name / file).read_text()
+    return text[: len(text) // 2]
+
+
+# Issue 23 item 3: each kind of unreadable input, beside intact ones.
+@pytest.mark.parametrize("file, content, why", [
+    ("gap.json", "truncated", "not JSON, truncated or corrupt"),
+    ("gap.json", "{}", "policy is missing"),
+    ("gap.json", "[1, 2]", "the top level is a list, not an object"),
+    ("ladder.json", "truncated", "not JSON, truncated or corrupt"),
+    ("ladder.json", "{}", "policy is missing"),
+    ("ladder.json", "[1, 2]", "the top level is a list, not an object"),
+], ids=["gap-truncated", "gap-{}", "gap-[1,2]", "ladder-truncated", "ladder-{}", "ladder-[1,2]"])
+def test_report_names_each_file_it_skips_and_fails_unless_skip_bad(tmp_path, capsys, file, content, why):
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", _TWELVE)
+    _fake_ladder_run(tmp_path, "ladder_straight")
+    _fake_gap_run(tmp_path, "bad", "orca", _TWELVE) if file == "gap.json" else _fake_ladder_run(tmp_path, "bad")
+    bad = tmp_path / "bad" / file
+    bad.write_text(_truncated(tmp_path, "bad", file) if content == "truncated" else content)
+    assert main(["report", "--dir", str(tmp_path)]) == 1
+    out, err = capsys.readouterr()
+    assert f"mjcrowd: skipped {bad}: " in err and why in err and "no gap.json" not in err
+    # The intact runs are all there, and report.md says what it left out.
+    assert "| SACGNN | 5 |" in out and "| straight to goal | 5 | 0.300 | 0.500 |" in out
+    report = (tmp_path / "report.md").read_text()
+    assert "## Skipped inputs" in report and f"`{bad}`" in report and "| ORCA |" not in report
+    assert main(["report", "--dir", str(tmp_path), "--skip-bad"]) == 0
+    assert why in capsys.readouterr().err  # still said, but not an error
+
+
+def test_one_intact_gap_json_beside_a_corrupt_one_is_reported(tmp_path, capsys):
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", _TWELVE)
+    _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)
+    (tmp_path / "orca_h5" / "gap.json").write_text(_truncated(tmp_path, "orca_h5", "gap.json"))
+    assert main(["report", "--dir", str(tmp_path)]) == 1
+    out, err = capsys.readouterr()
+    assert "no gap.json or ladder.json" not in err and "orca_h5/gap.json: not JSON" in err
+    assert "## The sim-to-real gap" in out and "| SACGNN | 5 |" in out and (tmp_path / "gap.png").exists()
+
+
+def test_a_torn_episodes_line_is_named_not_dropped(tmp_path, capsys):
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", _TWELVE)
+    _fake_gap_run(tmp_path, "sh-sacgnn_h5", "sh-sacgnn", _TWELVE)
+    episodes = tmp_path / "sh-sacgnn_h5" / "mujoco" / "episodes.jsonl"
+    lines = episodes.read_text().splitlines()
+    lines[4] = lines[4][:30]  # torn in the middle of the file
+    episodes.write_text("\n".join(lines) + "\n")
+    assert main(["report", "--dir", str(tmp_path)]) == 1
+    out, err = capsys.readouterr()
+    assert f"mjcrowd: skipped {episodes}: line 5 not an episode record" in err
+    # The holonomic pairing stands; the MuJoCo one, missing a case, is left out and said to be.
+    assert "| 5 | holonomic | SACGNN | SH-SACGNN |" in out and "| 5 | MuJoCo | SACGNN |" not in out
+    assert f"`{episodes}`" in (tmp_path / "report.md").read_text()
+    with pytest.raises(ValueError, match="line 5 not an episode record"):  # no list to collect it in: an error
+        policy_comparisons(load_gap_runs(tmp_path))
+
+
+def test_a_stale_gap_png_is_redrawn_or_removed(tmp_path, capsys):
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", _TWELVE)
+    _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)
+    _fake_ladder_run(tmp_path, "ladder_straight")
+    gap_png = tmp_path / "gap.png"
+    assert write_report(tmp_path).figures == [gap_png, tmp_path / "ladder.png"]
+    two_runs = gap_png.read_bytes()
+    # A run gone: the figure is drawn again from the run left.
+    for path in sorted((tmp_path / "orca_h5").rglob("*"), reverse=True):
+        path.rmdir() if path.is_dir() else path.unlink()
+    (tmp_path / "orca_h5").rmdir()
+    assert write_report(tmp_path).figures[0] == gap_png and gap_png.read_bytes() != two_runs
+    # The last gap run unreadable: gap.png is removed, and the command says so.
+    (tmp_path / "sacgnn_h5" / "gap.json").write_text("{")
+    assert main(["report", "--dir", str(tmp_path), "--skip-bad"]) == 0
+    out = capsys.readouterr().out
+    assert not gap_png.exists() and f"removed {gap_png} (no readable run left to draw)" in out
+    assert "## The sim-to-real gap" not in (tmp_path / "report.md").read_text()
+    # Nothing readable: an error, and no report.md or figure is left describing the runs.
+    (tmp_path / "ladder_straight" / "ladder.json").write_text("[1, 2]")
+    assert main(["report", "--dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "none of the 2 gap.json and ladder.json files" in err and "removed the stale report.md, ladder.png" in err
+    assert not (tmp_path / "report.md").exists() and not (tmp_path / "ladder.png").exists()
+
+
+def test_every_policy_is_compared_with_the_baseline(tmp_path, capsys):
+    # ORCA, straight and SACGNN on the same 12 cases. Only SACGNN is in the family:
+    # without a baseline there is no pair, as before.
+    _fake_gap_run(tmp_path, "orca_h5", "orca", {"holonomic": [S] * 4 + [C] * 8, "mujoco": [C] * 12})
+    _fake_gap_run(tmp_path, "straight_h5", "straight", {"holonomic": [C] * 12, "mujoco": [C] * 12})
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", {"holonomic": [S] * 10 + [T] * 2, "mujoco": [S] * 12})
+    runs = load_gap_runs(tmp_path)
+    assert policy_comparisons(runs) == ""
+    for name in ("orca", "ORCA", "Orca"):  # a policy name or a row label, either case
+        table = policy_comparisons(runs, baseline=name)
+        rows = [line.removesuffix(" |").split(" | ")[1:4] for line in table.splitlines()[2:]]
+        assert rows == [["holonomic", "ORCA", "straight to goal"], ["holonomic", "ORCA", "SACGNN"],
+                        ["MuJoCo", "ORCA", "straight to goal"], ["MuJoCo", "ORCA", "SACGNN"]]
+    sacgnn = next(line for line in table.splitlines() if line.startswith("| 5 | holonomic | ORCA | SACGNN |"))
+    cells = sacgnn.removesuffix(" |").split(" | ")
+    assert cells[7] == "6 / 0" and cells[8] == f"{mcnemar_exact(0, 6):.3f}"  # cases 4-9: only SACGNN succeeds
+    assert cells[6].startswith(f"{(10 - 4) / 12:+.3f} [")
+    assert main(["report", "--dir", str(tmp_path), "--baseline", "ORCA"]) == 0
+    out = capsys.readouterr().out
+    assert "## Every policy against the baseline (ORCA), case by case" in out and sacgnn in out
+    assert main(["report", "--dir", str(tmp_path), "--baseline", "rgl"]) == 2
+    assert "no gap run is --baseline 'rgl'" in capsys.readouterr().err
+
+
+def test_two_runs_of_the_baseline_policy_are_compared_once(tmp_path):
+    _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)
+    _fake_gap_run(tmp_path, "straight_h5", "straight", _TWELVE)
+    payload = json.loads((tmp_path / "straight_h5" / "gap.json").read_text())
+    payload["policy"], payload["policy_kwargs"] = "orca", {"rule": "mean"}  # a second ORCA row
+    (tmp_path / "straight_h5" / "gap.json").write_text(json.dumps(payload))
+    table = policy_comparisons(load_gap_runs(tmp_path), baseline="orca")
+    assert [line.split(" | ")[2:4] for line in table.splitlines()[2:]] == [["ORCA", "ORCA [mean action]"]] * 2
