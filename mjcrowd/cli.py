@@ -559,10 +559,11 @@ def build_parser(parser_class: type[_Parser] = _Parser) -> argparse.ArgumentPars
     report = sub.add_parser("report", help="Tables I and II, the gap table and the ladder tables from a directory's runs")
     report.add_argument("--dir", default="outputs/eval", help="directory whose */gap.json (and */ladder.json) to gather")
     report.add_argument("--baseline", default=None, metavar="NAME",
-                        help="compare every policy with this one, case by case (a row label or a policy name; "
-                             "default: the SACGNN family with each other)")
+                        help="compare every policy with this one, case by case: a row label or a policy name "
+                             "(default: none, the SACGNN family with each other)")
     report.add_argument("--skip-bad", action="store_true",
-                        help="exit 0 even if some files could not be read (they are listed either way)")
+                        help="exit 0 even if some files could not be read; they are listed either way "
+                             "(default: exit 1)")
     report.set_defaults(func=_cmd_report)
     return parser
 
