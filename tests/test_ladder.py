@@ -201,5 +201,6 @@ def test_a_ladder_run_never_reads_or_writes_beside_its_out(tmp_path, capsys):
         out = tmp_path / "straight-again"
     capsys.readouterr()
     assert main(["report", "--dir", str(tmp_path)]) == 1
-    assert f"skipped {tmp_path / 'older' / 'ladder.json'}: not a ladder.json this report reads" in capsys.readouterr().err
+    older = tmp_path / "older" / "ladder.json"
+    assert f"skipped {older}: not a ladder.json this report reads" in capsys.readouterr().err
     assert (tmp_path / "ladder.png").read_bytes().startswith(b"\x89PNG")  # the report's, over both ladders

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation.records import LADDER_FIGURE_FILE, LADDER_TABLE_FILE
+from mjcrowd.evaluation.report.figures import plot_ladder
 from mjcrowd.evaluation.report.labels import ladder_label
 from mjcrowd.evaluation.report.tables import fixed_width, markdown
 
@@ -52,8 +53,6 @@ def ladder_markdown(run: dict) -> str:
 def present_ladder(run: dict, out_dir: str | Path | None = None) -> str:
     """The printed table of a ladder run (``run_ladder``'s ladder.json payload);
     with ``out_dir``, also written there as ladder.txt, with ladder.png."""
-    from mjcrowd.evaluation.report.figures import plot_ladder
-
     table = format_ladder_table(run)
     if out_dir is not None:
         atomic_write_text(Path(out_dir) / LADDER_TABLE_FILE, table + "\n")
