@@ -175,13 +175,16 @@ def test_one_intact_gap_json_beside_a_corrupt_one_is_reported(tmp_path, capsys):
 def test_a_torn_episodes_line_is_named_not_dropped(tmp_path, capsys):
     _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", _TWELVE)
     _fake_gap_run(tmp_path, "sh-sacgnn_h5", "sh-sacgnn", _TWELVE)
-    episodes = tmp_path / "sh-sacgnn_h5" / "mujoco" / "episodes.jsonl"
-    lines = episodes.read_text().splitlines()
-    lines[4] = lines[4][:30]  # torn in the middle of the file
-    episodes.write_text("\n".join(lines) + "\n")
+    _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)  # compared with nothing: read all the same
+    episodes, orca = (tmp_path / name / "episodes.jsonl" for name in ("sh-sacgnn_h5/mujoco", "orca_h5/holonomic"))
+    for path, torn in ((episodes, 4), (orca, 0)):
+        lines = path.read_text().splitlines()
+        lines[torn] = lines[torn][:30]  # torn, and not at the end of the file
+        path.write_text("\n".join(lines) + "\n")
     assert main(["report", "--dir", str(tmp_path)]) == 1
     out, err = capsys.readouterr()
     assert f"mjcrowd: skipped {episodes}: line 5 not an episode record" in err
+    assert f"mjcrowd: skipped {orca}: line 1 not an episode record" in err
     # The holonomic pairing stands; the MuJoCo one, missing a case, is left out and said to be.
     assert "| 5 | holonomic | SACGNN | SH-SACGNN |" in out and "| 5 | MuJoCo | SACGNN |" not in out
     assert f"`{episodes}`" in (tmp_path / "report.md").read_text()

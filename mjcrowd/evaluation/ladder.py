@@ -3,7 +3,7 @@
 Every rung (``mjcrowd.rungs``) is one ``evaluate`` run into ``OUT/<rung>/``
 (the same files as ``mjcrowd eval``, so it resumes, and another run there is
 refused unless ``overwrite``); all of them are checked before any is played.
-````OUT/ladder.json`` then holds each rung's summary, its change from the rung
+``OUT/ladder.json`` then holds each rung's summary, its change from the rung
 before (success with a paired 95 % interval: the same cases), the robot
 radius it used and, with perception, the tracking metrics summed over its
 episodes. The report makes ``ladder.txt`` (the printed table) and

@@ -18,6 +18,7 @@ from mjcrowd.evaluation.records import LADDER_FIGURE_FILE
 from mjcrowd.evaluation.report.comparisons import check_baseline, policy_comparisons
 from mjcrowd.evaluation.report.figures import plot_gap, plot_ladder
 from mjcrowd.evaluation.report.gap import gap_table
+from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.ladder import ladder_tables
 from mjcrowd.evaluation.report.paper import paper_tables
 from mjcrowd.evaluation.report.sources import (
@@ -74,7 +75,12 @@ def write_report(directory: str | Path, baseline: str | None = None) -> WrittenR
     parts, draw = [], []
     if runs:
         parts += ["## Tables I and II", "", paper_tables(runs), "## The sim-to-real gap", "", gap_table(runs), ""]
-        comparisons = policy_comparisons(runs, baseline, GapEpisodes(skipped))
+        # Every run's episodes are read, compared or not, so none of them is corrupt unsaid.
+        episodes = GapEpisodes(skipped)
+        for run in runs:
+            for world in WORLD_NAMES:
+                episodes(run, world)
+        comparisons = policy_comparisons(runs, baseline, episodes)
         if comparisons:
             title = ("The learned policies compared" if baseline is None
                      else f"Every policy against the baseline ({baseline})")
