@@ -329,7 +329,7 @@ class EnvConfig:
     def _check_world(self) -> None:
         if self.world in WORLDS:
             return
-        from mjcrowd.worlds import WORLDS as WORLD_REGISTRY  # the worlds import this module
+        from mjcrowd.worlds import WORLDS as WORLD_REGISTRY  # the registry alone: the worlds import this module
 
         WORLD_REGISTRY.source(self.world)
 

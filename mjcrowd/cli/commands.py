@@ -16,7 +16,7 @@ from mjcrowd.evaluation.request import (
 
 def cmd_eval(args) -> int:
     from mjcrowd.evaluation.evaluate import evaluate
-    from mjcrowd.evaluation.metrics import format_table
+    from mjcrowd.evaluation.report import format_table
 
     request = request_from_values(args)
     if request.deploy_rung is not None:
@@ -37,6 +37,7 @@ def cmd_eval(args) -> int:
 def cmd_gap(args) -> int:
     from mjcrowd.evaluation.evaluate import case_seeds
     from mjcrowd.evaluation.gap import run_gap
+    from mjcrowd.evaluation.report import present_gap
 
     seeds = case_seeds(args.split, args.cases, args.seed_start)
     env = env_kwargs(args)
@@ -48,10 +49,10 @@ def cmd_gap(args) -> int:
     # reference keeps the robot's body (footprint) and nothing else.
     mujoco_only = {k: env.pop(k) for k in _GAP_MUJOCO_ONLY if k in env}
     mujoco_only = {k: v for k, v in mujoco_only.items() if v is not None and v != 0}
-    _, _, table = run_gap(args.policy, policy_kwargs(args), env, seeds, args.out, args.workers,
-                          progress=not args.quiet, overwrite=args.overwrite,
-                          world_kwargs={"mujoco": mujoco_only} if mujoco_only else None)
-    print(table)
+    gap = run_gap(args.policy, policy_kwargs(args), env, seeds, args.out, args.workers,
+                  progress=not args.quiet, overwrite=args.overwrite,
+                  world_kwargs={"mujoco": mujoco_only} if mujoco_only else None)
+    print(present_gap(gap, seeds, args.out))
     if args.out:
         print(f"wrote {args.out}/holonomic, {args.out}/mujoco and {args.out}/gap.json")
     return 0
@@ -63,6 +64,7 @@ _GAP_MUJOCO_ONLY = ("actuation_delay", "observation_delay", "randomisation", "pe
 def cmd_ladder(args) -> int:
     from mjcrowd.evaluation.evaluate import case_seeds
     from mjcrowd.evaluation.ladder import run_ladder
+    from mjcrowd.evaluation.report import present_ladder
     from mjcrowd.rungs import LADDER, factor_rungs, parse_factors
 
     given = [f"--{name.replace('_', '-')}" for name in ("world", "actuation_delay", "observation_delay",
@@ -75,10 +77,10 @@ def cmd_ladder(args) -> int:
     seeds = case_seeds(args.split, args.cases, args.seed_start)
     env = {k: v for k, v in env_kwargs(args).items() if k not in RUNG_FIELDS}
     rungs, mode = (factor_rungs(factors), "factors") if factors else (LADDER, "ladder")
-    _, table = run_ladder(args.policy, policy_kwargs(args), env, seeds, args.out, rungs=rungs,
-                          footprint=args.footprint, workers=args.workers, progress=not args.quiet,
-                          overwrite=args.overwrite, mode=mode)
-    print(table)
+    ladder = run_ladder(args.policy, policy_kwargs(args), env, seeds, args.out, rungs=rungs,
+                        footprint=args.footprint, workers=args.workers, progress=not args.quiet,
+                        overwrite=args.overwrite, mode=mode)
+    print(present_ladder(ladder, args.out))
     if args.out:
         print(f"wrote {args.out}/<rung>/, {os.path.join(args.out, 'ladder.json')} and ladder.png")
     return 0
@@ -149,23 +151,23 @@ def cmd_plot(args) -> int:
 def cmd_report(args) -> int:
     from mjcrowd.evaluation.report import write_report
 
-    text, figure = write_report(args.dir)
-    print(text)
-    figures = [str(figure)] + [os.path.join(args.dir, name) for name in ("ladder.png",)
-                               if os.path.join(args.dir, name) != str(figure)
-                               and os.path.exists(os.path.join(args.dir, name))]
-    print(f"wrote {os.path.join(args.dir, 'report.md')} and {' and '.join(figures)}")
-    return 0
+    report = write_report(args.dir, baseline=args.baseline)
+    print(report.text)
+    for skipped in report.skipped:
+        print(f"mjcrowd: skipped {skipped}", file=sys.stderr)
+    print(report.describe())
+    return 1 if report.skipped and not args.skip_bad else 0
 
 
 def cmd_sweep(args) -> int:
-    from mjcrowd.evaluation.sweep import default_out, format_sweep_table, load_sweep, run_sweep
+    from mjcrowd.evaluation.report import format_sweep_table
+    from mjcrowd.evaluation.sweep import default_out, load_sweep, run_sweep
 
     sweep = load_sweep(args.spec)
     out = args.out or default_out(sweep)
     result = run_sweep(sweep, out, cpus=args.cpus, address=args.address, overwrite=args.overwrite,
                        progress=not args.quiet)
-    print(format_sweep_table(result))
+    print(format_sweep_table(result.summaries))
     print(f"wrote {os.path.join(out, '<cell>')}/ ({len(result.summaries)} cells) and "
           f"{os.path.join(out, 'sweep.csv')}; {len(result.ran)} chunks played, {len(result.skipped)} on file")
     return 0

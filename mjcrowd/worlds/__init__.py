@@ -6,8 +6,9 @@
 The name stands for a factory that takes the ``EnvConfig`` and returns a ``World``.
 """
 
+# Only the registry here, so that EnvConfig can check a world's name without
+# importing the worlds (they import the config); the interface is worlds.base.
 from mjcrowd.registry import Registry, RegistryError
-from mjcrowd.worlds.base import StepReport, World, WorldState
 
 WORLDS = Registry("world", "mjcrowd.worlds", {
     "holonomic": "mjcrowd.worlds.holonomic:HolonomicWorld",
@@ -15,11 +16,11 @@ WORLDS = Registry("world", "mjcrowd.worlds", {
     "mujoco": "mjcrowd.worlds.mujoco:MujocoWorld",
 })
 
-__all__ = ["StepReport", "WORLDS", "World", "WorldState", "make_world"]
+__all__ = ["WORLDS", "make_world"]
 
 
-def make_world(name: str, config) -> World:
-    """The world backend called ``name`` for an ``EnvConfig``."""
+def make_world(name: str, config):
+    """The world backend (a ``worlds.base.World``) called ``name`` for an ``EnvConfig``."""
     try:
         factory = WORLDS.resolve(name)
     except RegistryError as error:
