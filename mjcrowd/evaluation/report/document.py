@@ -18,6 +18,7 @@ from mjcrowd.evaluation.records import LADDER_FIGURE_FILE
 from mjcrowd.evaluation.report.comparisons import check_baseline, policy_comparisons
 from mjcrowd.evaluation.report.figures import plot_gap, plot_ladder
 from mjcrowd.evaluation.report.gap import gap_table
+from mjcrowd.evaluation.report.headline import headline_table, load_rung_runs
 from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.ladder import ladder_tables
 from mjcrowd.evaluation.report.paper import paper_tables
@@ -73,6 +74,10 @@ def write_report(directory: str | Path, baseline: str | None = None) -> WrittenR
     if baseline is not None:
         check_baseline(runs, baseline)
     parts, draw = [], []
+    rung_runs = load_rung_runs(directory, skipped)
+    headline = headline_table(runs, rung_runs)
+    if headline:
+        parts += ["## Headline: success on holonomic, mujoco and real", "", headline]
     if runs:
         parts += ["## Tables I and II", "", paper_tables(runs), "## The sim-to-real gap", "", gap_table(runs), ""]
         # Every run's episodes are read, compared or not, so none of them is corrupt unsaid.
