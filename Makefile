@@ -44,29 +44,33 @@ test: install
 # The headline table with nothing trained locally (README "Results"): ORCA and
 # each variant's holonomic checkpoint (training/checkpoints/manifest.json) at
 # 5 and 10 humans, each at its deploy rule on the 500 test cases: a gap
-# (holonomic and MuJoCo) and an eval on the `real` rung (mjcrowd.rungs); then
-# the report (report.md, gap.png), an example video and the figures.
-# make eval-all adds the gap of every other shipped checkpoint (Tables I and
-# II, docs/results.md) into the same folder: runs already there resume, so
-# eval-all after eval plays only what eval left out.
-EVAL_FLAGS = --cases 500 --split test --workers $(WORKERS) $(EVAL_ARGS)
+# (holonomic and MuJoCo), and an eval on the `real` rung (mjcrowd.rungs) on the
+# first REAL_CASES test cases (100 for make eval, to keep it a first command:
+# a real-rung step costs about 2.5 MuJoCo steps); then the report (report.md
+# with the headline table, gap.png), an example video and the figures.
+# make eval-all plays `real` on all 500 cases (into other folders) and adds
+# the gap of every other shipped checkpoint (Tables I and II, docs/results.md)
+# into the same folder: runs already there resume.
+EVAL_FLAGS = --split test --workers $(WORKERS) $(EVAL_ARGS)
 eval: EVAL_SET := headline
+eval: REAL_CASES := 100
 eval-all: EVAL_SET := all
+eval-all: REAL_CASES := 500
 eval eval-all: install
 	for humans in 5 10; do \
-		$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans $$humans $(EVAL_FLAGS) \
+		$(BIN)/mjcrowd gap --policy orca --safety-space 0 --humans $$humans --cases 500 $(EVAL_FLAGS) \
 			--out $(OUT)/eval/orca_h$$humans || exit 1; \
-		$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans $$humans --rung real $(EVAL_FLAGS) \
-			--out $(OUT)/eval/orca_h$${humans}_real || exit 1; \
+		$(BIN)/mjcrowd eval --policy orca --safety-space 0 --humans $$humans --rung real --cases $(REAL_CASES) \
+			$(EVAL_FLAGS) --out $(OUT)/eval/orca_h$${humans}_real$(REAL_CASES) || exit 1; \
 	done
 	$(PY) -m mjcrowd.policies.shipped | while read variant humans world; do \
 		if [ "$$world" = holonomic ]; then \
-			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world $(EVAL_FLAGS) \
+			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world --cases 500 $(EVAL_FLAGS) \
 				--out $(OUT)/eval/$${variant}_h$${humans} || exit 1; \
-			$(BIN)/mjcrowd eval --policy $$variant --humans $$humans --trained-world $$world --rung real $(EVAL_FLAGS) \
-				--out $(OUT)/eval/$${variant}_h$${humans}_real || exit 1; \
+			$(BIN)/mjcrowd eval --policy $$variant --humans $$humans --rung real --cases $(REAL_CASES) \
+				$(EVAL_FLAGS) --out $(OUT)/eval/$${variant}_h$${humans}_real$(REAL_CASES) || exit 1; \
 		elif [ "$(EVAL_SET)" = all ]; then \
-			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world $(EVAL_FLAGS) \
+			$(BIN)/mjcrowd gap --policy $$variant --humans $$humans --trained-world $$world --cases 500 $(EVAL_FLAGS) \
 				--out $(OUT)/eval/$${variant}_h$${humans}_trained-$$world || exit 1; \
 		fi; \
 	done
