@@ -1,26 +1,40 @@
 """Env steps per second: ORCA humans, straight-to-goal robot, one process.
 
-Prints two rates per crowd size: env.step alone (what the CrowdNav anchor
-measures) and the whole loop (reset + policy + step). The CrowdNav anchors
-were measured with CrowdNav's own env and its stock RVO2 build on a machine of
-this kind; the ratio column divides by them.
+Prints two rates per crowd size: env.step alone and the whole loop (reset +
+policy + step).
+
+``--against REV`` measures the code of another commit the same way, in a
+``git worktree`` of it run under this venv (``PYTHONPATH`` pointing at it),
+interleaved with this checkout round by round, and prints the ratio of the
+medians: a comparison anyone can rerun on their own machine, e.g.
+``--against e0ff9c8`` for the step before the masks, events and delay
+buffers. (The CrowdNav figures once hard-coded here did not reproduce on
+another machine, so they are gone.)
 
     python benchmarks/env_throughput.py [--seconds 5]
+    python benchmarks/env_throughput.py --against e0ff9c8 --rounds 3 --seconds 3
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-from mjcrowd.env import CrowdNavEnv
-from mjcrowd.policies import make_policy
-
-CROWDNAV_STEPS_PER_S = {5: 7283, 10: 1450}
+REPO = Path(__file__).resolve().parents[1]
 
 
 def measure(n_humans: int, seconds: float) -> tuple[float, float, int]:
+    from mjcrowd.env import CrowdNavEnv
+    from mjcrowd.policies import make_policy
+
     env = CrowdNavEnv(n_humans=n_humans)
     policy = make_policy("straight")
     steps = episodes = 0
@@ -41,16 +55,65 @@ def measure(n_humans: int, seconds: float) -> tuple[float, float, int]:
     return steps / step_time, steps / total, steps
 
 
+def _measure_in(code_root: Path, n_humans: int, seconds: float) -> tuple[float, float, int]:
+    """``measure`` in a fresh process whose ``mjcrowd`` is the one under ``code_root``."""
+    script = (f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); "
+              f"from env_throughput import measure; print(json.dumps(measure({n_humans}, {seconds})))")
+    env = {**os.environ, "PYTHONPATH": str(code_root)}
+    done = subprocess.run([sys.executable, "-c", script], cwd=code_root, env=env, capture_output=True, text=True,
+                          check=True)
+    return tuple(json.loads(done.stdout.strip().splitlines()[-1]))
+
+
+def compare(rev: str, rounds: int, seconds: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        other = Path(tmp) / "other"
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(other), rev], check=True,
+                       capture_output=True)
+        try:
+            print(f"this checkout vs {rev} (a git worktree), {rounds} interleaved rounds of {seconds:g} s, medians")
+            print(f"{'humans':>6}  {'here step/s':>11}  {rev + ' step/s':>14}  {'ratio':>6}  "
+                  f"{'here loop/s':>11}  {rev + ' loop/s':>14}  {'ratio':>6}")
+            for n in (5, 10):
+                here, there = [], []
+                for _ in range(rounds):
+                    here.append(_measure_in(REPO, n, seconds))
+                    there.append(_measure_in(other, n, seconds))
+                h_step, t_step = (statistics.median(r[0] for r in rs) for rs in (here, there))
+                h_loop, t_loop = (statistics.median(r[1] for r in rs) for rs in (here, there))
+                print(f"{n:>6}  {h_step:>11.0f}  {t_step:>14.0f}  {h_step / t_step:>5.2f}x  "
+                      f"{h_loop:>11.0f}  {t_loop:>14.0f}  {h_loop / t_loop:>5.2f}x")
+        finally:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(other)], capture_output=True)
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux), else what platform knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per crowd size")
+    parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per crowd size (and round)")
+    parser.add_argument("--against", default=None, metavar="REV",
+                        help="also measure commit REV through a git worktree, interleaved, and print the ratios")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds with --against")
     args = parser.parse_args()
-    print(f"machine: {platform.machine()}, python {platform.python_version()}, single process")
-    print(f"{'humans':>6}  {'env.step/s':>10}  {'vs CrowdNav':>11}  {'loop steps/s':>12}  {'vs CrowdNav':>11}  {'steps':>7}")
+    print(f"machine: {platform.machine()} ({cpu_name()}, {os.cpu_count()} cores), "
+          f"python {platform.python_version()}, single process, {time.strftime('%Y-%m-%d')}")
+    if args.against:
+        compare(args.against, args.rounds, args.seconds)
+        return
+    print(f"{'humans':>6}  {'env.step/s':>10}  {'loop steps/s':>12}  {'steps':>7}")
     for n in (5, 10):
         step_rate, loop_rate, steps = measure(n, args.seconds)
-        anchor = CROWDNAV_STEPS_PER_S[n]
-        print(f"{n:>6}  {step_rate:>10.0f}  {step_rate / anchor:>10.2f}x  {loop_rate:>12.0f}  {loop_rate / anchor:>10.2f}x  {steps:>7}")
+        print(f"{n:>6}  {step_rate:>10.0f}  {loop_rate:>12.0f}  {steps:>7}")
 
 
 if __name__ == "__main__":
