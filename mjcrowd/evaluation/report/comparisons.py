@@ -44,9 +44,10 @@ def _pairs(members: list[dict], baseline: str | None) -> list[tuple[dict, dict]]
     return pairs
 
 
-def policy_comparisons(runs: list[dict], baseline: str | None = None, episodes: GapEpisodes | None = None) -> str:
-    """The comparison table of ``runs`` (``load_gap_runs``), on the cases both
-    runs of a pair played; empty when no pair has the same cases.
+def comparison_rows(runs: list[dict], baseline: str | None = None,
+                    episodes: GapEpisodes | None = None) -> list[list[str]]:
+    """The comparison rows of ``runs`` (``load_gap_runs``), on the cases both
+    runs of a pair played; none when no pair has the same cases.
     ``episodes`` reads the runs' episodes (and collects what it skips)."""
     if baseline is not None:
         check_baseline(runs, baseline)
@@ -64,4 +65,10 @@ def policy_comparisons(runs: list[dict], baseline: str | None = None, episodes: 
                 rows.append([str(humans), world_name, a["label"], b["label"], format_rate(paired.rate_a, paired.n),
                              format_rate(paired.rate_b, paired.n), paired_change(paired),
                              f"{paired.gained} / {paired.lost}", format_p(paired.p_mcnemar)])
+    return rows
+
+
+def policy_comparisons(runs: list[dict], baseline: str | None = None, episodes: GapEpisodes | None = None) -> str:
+    """The comparison table as markdown; empty when no pair has the same cases."""
+    rows = comparison_rows(runs, baseline, episodes)
     return markdown(HEADERS, rows) if rows else ""

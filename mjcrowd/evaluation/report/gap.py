@@ -71,7 +71,11 @@ GAP_HEADERS = ["policy", "humans", "success holonomic [95 %]", "success MuJoCo [
                "episodes with contact", "MuJoCo collisions: with contact / disc only"]
 
 
-def gap_table(runs: list[dict]) -> str:
+GAP_NOTE = ("Change: MuJoCo minus holonomic success, paired by case (normal interval of the per-case "
+            "differences); McNemar: exact two-sided test on the cases whose success differs.")
+
+
+def gap_rows(runs: list[dict]) -> list[list[str]]:
     """One row per policy and crowd size: the success it loses and what the loss is made of."""
     rows = []
     for run in runs:
@@ -82,6 +86,8 @@ def gap_table(runs: list[dict]) -> str:
             format_rate(m["success_rate"], m["episodes"]), paired_change(paired), format_p(paired.p_mcnemar),
             f"{p['outcome_agreement']:.3f}", f"{p['tracking_error_mean']:.3f}", f"{p['omega_mean']:.2f}",
             f"{p['episodes_with_contact']:.3f}", f"{p['collisions_with_contact']} / {p['collisions_disc_only']}"])
-    return "\n".join([markdown(GAP_HEADERS, rows), "",
-                      "Change: MuJoCo minus holonomic success, paired by case (normal interval of the per-case "
-                      "differences); McNemar: exact two-sided test on the cases whose success differs."])
+    return rows
+
+
+def gap_table(runs: list[dict]) -> str:
+    return "\n".join([markdown(GAP_HEADERS, gap_rows(runs)), "", GAP_NOTE])

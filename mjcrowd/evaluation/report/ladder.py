@@ -10,7 +10,7 @@ from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation.records import LADDER_FIGURE_FILE, LADDER_TABLE_FILE
 from mjcrowd.evaluation.report.figures import plot_ladder
 from mjcrowd.evaluation.report.labels import ladder_label
-from mjcrowd.evaluation.report.tables import fixed_width, markdown
+from mjcrowd.evaluation.report.tables import Table, fixed_width, markdown
 
 LADDER_HEADERS = ["rung", "radius (m)", "success", "Δ success (95 %)", "collision", "Δ collision", "timeout",
                   "time (s)", "recall", "pos RMSE (m)", "vel RMSE (m/s)", "id switches", "false tracks"]
@@ -60,10 +60,13 @@ def present_ladder(run: dict, out_dir: str | Path | None = None) -> str:
     return table
 
 
-def ladder_tables(runs: list[dict]) -> str:
-    """Success per rung (one row per policy and crowd size), then each run's full table."""
-    out = []
-    for mode, title in (("ladder", "Success per rung"), ("factors", "Single factors on bare MuJoCo: success")):
+LADDER_MODES = (("ladder", "Success per rung"), ("factors", "Single factors on bare MuJoCo: success"))
+
+
+def success_per_rung(runs: list[dict]) -> list[Table]:
+    """One table per mode: a row per policy and crowd size, a column per rung."""
+    tables = []
+    for mode, title in LADDER_MODES:
         group = [r for r in runs if r["mode"] == mode]
         if not group:
             continue
@@ -73,7 +76,20 @@ def ladder_tables(runs: list[dict]) -> str:
             cells = {row["name"]: f"{row['summary']['success_rate']:.3f}" for row in run["rungs"]}
             radii = sorted({f"{row['robot_radius']:.3f}" for row in run["rungs"]})
             rows.append([ladder_label(run), str(run["humans"]), " / ".join(radii), *(cells.get(n, "-") for n in names)])
-        out += [f"### {title}", "", markdown(["policy", "humans", "robot radius", *names], rows), ""]
+        tables.append(Table(title, ["policy", "humans", "robot radius", *names], rows))
+    return tables
+
+
+def rung_table(run: dict) -> Table:
+    """One ladder run rung by rung, its caption as the title."""
+    return Table(_caption(run), LADDER_HEADERS, [ladder_cells(row) for row in run["rungs"]])
+
+
+def ladder_tables(runs: list[dict]) -> str:
+    """Success per rung (one row per policy and crowd size), then each run's full table."""
+    out = []
+    for table in success_per_rung(runs):
+        out += [f"### {table.title}", "", table.markdown(), ""]
     out += ["### Rung by rung", ""]
     for run in runs:
         out += [ladder_markdown(run), ""]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.evaluation.report.labels import DISPLAY_NAMES, WORLD_NAMES
-from mjcrowd.evaluation.report.tables import markdown
+from mjcrowd.evaluation.report.tables import Table
 from mjcrowd.evaluation.statistics import format_rate
 
 PAPER_TABLES: dict[int, dict[str, tuple[float, float, float, float]]] = {
@@ -41,15 +41,26 @@ def _paper_cells(values) -> list[str]:
     return [f"{v:.3f}" for v in values[:3]] + [f"{values[3]:.2f}"]
 
 
-def paper_tables(runs: list[dict]) -> str:
-    """Table I (5 humans) and Table II (10 humans): mjcrowd in both worlds, then the paper."""
-    out = []
+PAPER_NOTE = "Rates with Wilson 95 % intervals; the paper's rows as published (no interval)."
+
+
+def paper_table_list(runs: list[dict]) -> list[Table]:
+    """Table I (5 humans) and Table II (10 humans), and one per other crowd size:
+    mjcrowd in both worlds, then the paper."""
+    tables = []
     for humans in sorted({r["humans"] for r in runs}):
         number = {5: "Table I: ", 10: "Table II: "}.get(humans, "")
         rows = [[run["label"], name, *rate_cells(run["summaries"][world])]
                 for run in runs if run["humans"] == humans for world, name in WORLD_NAMES.items()]
         rows += [[f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic", *_paper_cells(values)]
                  for method, values in PAPER_TABLES.get(humans, {}).items()]
-        out += [f"### {number}{humans} humans", "", markdown(HEADERS, rows), ""]
-    out += ["Rates with Wilson 95 % intervals; the paper's rows as published (no interval).", ""]
-    return "\n".join(out)
+        tables.append(Table(f"{number}{humans} humans", HEADERS, rows, PAPER_NOTE))
+    return tables
+
+
+def paper_tables(runs: list[dict]) -> str:
+    """Tables I and II as markdown."""
+    out = []
+    for table in paper_table_list(runs):
+        out += [f"### {table.title}", "", table.markdown(), ""]
+    return "\n".join([*out, PAPER_NOTE, ""])

@@ -3,6 +3,7 @@ summaries that ``mjcrowd eval`` and ``mjcrowd sweep`` print."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 
 from mjcrowd.evaluation.metrics import OUTCOMES
@@ -37,6 +38,19 @@ def markdown_row(cells: Sequence[str]) -> str:
 
 def markdown(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join([markdown_row(headers), "|" + "---|" * len(headers), *(markdown_row(row) for row in rows)])
+
+
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """A table as cells, so report.md and the HTML page show the same rows."""
+
+    title: str
+    headers: list[str]
+    rows: list[list[str]]
+    note: str = ""
+
+    def markdown(self) -> str:
+        return markdown(self.headers, self.rows)
 
 
 def paired_change(paired) -> str:
