@@ -45,7 +45,8 @@ test: install
 # each variant's holonomic checkpoint (training/checkpoints/manifest.json) at
 # 5 and 10 humans, each at its deploy rule on the 500 test cases: a gap
 # (holonomic and MuJoCo) and an eval on the `real` rung (mjcrowd.rungs); then
-# the report (report.md, gap.png), an example video and the figures.
+# an example video and the figures, then the report (report.md, gap.png
+# and the results page index.html, which shows the videos and figures).
 # make eval-all adds the gap of every other shipped checkpoint (Tables I and
 # II, docs/results.md) into the same folder: runs already there resume, so
 # eval-all after eval plays only what eval left out.
@@ -70,12 +71,13 @@ eval eval-all: install
 				--out $(OUT)/eval/$${variant}_h$${humans}_trained-$$world || exit 1; \
 		fi; \
 	done
-	$(BIN)/mjcrowd report --dir $(OUT)/eval
-	$(MAKE) --no-print-directory video
+	$(MAKE) --no-print-directory video MEDIA=$(OUT)/eval
+	$(BIN)/mjcrowd report --dir $(OUT)/eval --html
 
 # The sim-to-real ladder (mjcrowd.rungs): ORCA and every shipped checkpoint,
 # every rung on the same test cases, at 5 and 10 humans; then the ladder
-# tables and ladder.png (report.md). LADDER_CASES=3 for a quick check.
+# tables and ladder.png (report.md) and the results page (index.html).
+# LADDER_CASES=3 for a quick check.
 LADDER_CASES ?= 500
 LADDER_ARGS ?=
 ladder: install
@@ -88,7 +90,7 @@ ladder: install
 		$(BIN)/mjcrowd ladder --policy $$variant --humans $$humans --trained-world $$world --cases $(LADDER_CASES) \
 			--split test --workers $(WORKERS) $(LADDER_ARGS) --out $(OUT)/ladder/$${variant}_h$${humans}$$suffix || exit 1; \
 	done
-	$(BIN)/mjcrowd report --dir $(OUT)/ladder
+	$(BIN)/mjcrowd report --dir $(OUT)/ladder --html
 
 bench: install
 	$(PY) benchmarks/env_throughput.py
@@ -100,19 +102,22 @@ bench: install
 	$(PY) benchmarks/rung_speed.py
 
 # Videos of test case 3 in the MuJoCo world, and the paper's figures
-# (Figs. 4-6) for every shipped 5-human policy, one set per world.
+# (Figs. 4-6) for every shipped 5-human policy, one set per world, under
+# $(MEDIA)/video and $(MEDIA)/figures (make eval: $(OUT)/eval, so its
+# results page, index.html, shows them).
 FIGURE_POLICIES := orca sacgnn h-sacgnn sh-sacgnn sh-sacgnn@mujoco
+MEDIA ?= $(OUT)
 video: install
 	$(BIN)/mjcrowd video --policy sh-sacgnn --case 3 --humans 5 --world mujoco --camera top_down \
-		--out $(OUT)/video/sh-sacgnn_mujoco_h5_case3_top_down.mp4
+		--out $(MEDIA)/video/sh-sacgnn_mujoco_h5_case3_top_down.mp4
 	$(BIN)/mjcrowd video --policy sh-sacgnn --trained-world mujoco --case 3 --humans 5 --world mujoco \
-		--camera top_down --out $(OUT)/video/sh-sacgnn-tuned_mujoco_h5_case3_top_down.mp4
+		--camera top_down --out $(MEDIA)/video/sh-sacgnn-tuned_mujoco_h5_case3_top_down.mp4
 	$(BIN)/mjcrowd video --policy orca --case 3 --humans 5 --world mujoco --camera chase \
-		--out $(OUT)/video/orca_mujoco_h5_case3_chase.mp4
+		--out $(MEDIA)/video/orca_mujoco_h5_case3_chase.mp4
 	$(BIN)/mjcrowd plot --policies $(FIGURE_POLICIES) --case 3 --humans 5 --world holonomic \
-		--out $(OUT)/figures/holonomic_case3
+		--out $(MEDIA)/figures/holonomic_case3
 	$(BIN)/mjcrowd plot --policies $(FIGURE_POLICIES) --case 3 --humans 5 --world mujoco \
-		--out $(OUT)/figures/mujoco_case3
+		--out $(MEDIA)/figures/mujoco_case3
 
 # Overrides from the command line: make train ARGS="--n-humans 10 --seed 1"
 train: install

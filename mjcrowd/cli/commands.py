@@ -153,10 +153,18 @@ def cmd_report(args) -> int:
 
     report = write_report(args.dir, baseline=args.baseline)
     print(report.text)
-    for skipped in report.skipped:
-        print(f"mjcrowd: skipped {skipped}", file=sys.stderr)
-    print(report.describe())
-    return 1 if report.skipped and not args.skip_bad else 0
+    skipped = list(report.skipped)
+    if args.html:
+        from mjcrowd.evaluation.report.html import write_page
+
+        page = write_page(args.dir, baseline=args.baseline)
+        skipped += [entry for entry in page.skipped if entry not in skipped]  # the page also reads eval runs
+        for warning in page.warnings:
+            print(f"mjcrowd: warning: {warning}", file=sys.stderr)
+    for entry in skipped:
+        print(f"mjcrowd: skipped {entry}", file=sys.stderr)
+    print(report.describe() + (f"; wrote {page.path}" if args.html else ""))
+    return 1 if skipped and not args.skip_bad else 0
 
 
 def cmd_sweep(args) -> int:

@@ -166,6 +166,9 @@ def build_parser(parser_class: type[Parser] = Parser) -> argparse.ArgumentParser
     report.add_argument("--baseline", default=None, metavar="NAME",
                         help="compare every policy with this one, case by case: a row label or a policy name "
                              "(default: none, the SACGNN family with each other)")
+    report.add_argument("--html", action="store_true",
+                        help="also write DIR/index.html: the tables, ladder plots, media and a case browser, "
+                             "one page that opens from disk (default: report.md and figures only)")
     report.add_argument("--skip-bad", action="store_true",
                         help="exit 0 even if some files could not be read; they are listed either way "
                              "(default: exit 1)")

@@ -72,6 +72,8 @@ RUNG = {"name": str, "robot_radius": NUMBER, "same_as": Maybe(str), "summary": S
 LADDER = {**POLICY, "mode": str, "humans": int, "cases": int, "seeds": [int], "footprint": {"why": str},
           "rungs": [RUNG]}
 LADDER_MODES = ("ladder", "factors")
+# One ``mjcrowd eval`` run: its spec.json and summary.json.
+EVAL_SPEC = {**POLICY, "env_kwargs": dict}
 
 
 def gap_problem(run) -> str | None:
@@ -87,3 +89,11 @@ def ladder_problem(run) -> str | None:
     if len(run["seeds"]) != 2 or not run["rungs"]:
         return "seeds is not [first, last]" if len(run["seeds"]) != 2 else "rungs is empty"
     return None
+
+
+def eval_spec_problem(spec) -> str | None:
+    return problem(spec, EVAL_SPEC)
+
+
+def summary_problem(summary) -> str | None:
+    return problem(summary, SUMMARY)

@@ -1,5 +1,6 @@
 """The runs a report is made of: every ``*/gap.json`` and ``*/ladder.json``
-one level below a directory, and the episodes of each gap run's worlds.
+one level below a directory, the episodes of each gap run's worlds, and the
+``mjcrowd eval`` runs there (``*/summary.json`` with its ``spec.json``).
 
 Nothing is dropped without a word: a file that cannot be read (truncated,
 foreign, an older schema) or an episodes line that is not a record becomes a
@@ -13,7 +14,8 @@ import dataclasses
 import json
 from pathlib import Path
 
-from mjcrowd.evaluation.records import EPISODES_FILE, GAP_FILE, LADDER_FILE, read_episode_file
+from mjcrowd.evaluation.records import (
+    EPISODES_FILE, GAP_FILE, LADDER_FILE, SPEC_FILE, SUMMARY_FILE, read_episode_file)
 from mjcrowd.evaluation.report import schema
 from mjcrowd.evaluation.report.labels import ladder_label, policy_label, policy_rank
 
@@ -77,6 +79,24 @@ def load_ladder_runs(directory: str | Path, skipped: list[Skipped] | None = None
     runs = [run for path in ladder_files(directory)
             if (run := _read_json(path, schema.ladder_problem, skipped)) is not None]
     return sorted(runs, key=lambda run: (run["mode"], run["humans"], policy_rank(run["policy"]), ladder_label(run)))
+
+
+def eval_files(directory: str | Path) -> list[Path]:
+    """The summary.json of each ``mjcrowd eval`` run one level below ``directory``."""
+    return sorted(Path(directory).glob(f"*/{SUMMARY_FILE}"))
+
+
+def load_eval_runs(directory: str | Path, skipped: list[Skipped] | None = None) -> list[dict]:
+    """Every readable eval run below ``directory``: its spec's policy, policy
+    and env arguments, its ``summary``, row label, crowd size and folder."""
+    runs = []
+    for path in eval_files(directory):
+        spec = _read_json(path.parent / SPEC_FILE, schema.eval_spec_problem, skipped)
+        summary = _read_json(path, schema.summary_problem, skipped) if spec is not None else None
+        if spec is not None and summary is not None:
+            runs.append({**spec, "summary": summary, "label": policy_label(spec["policy"], spec["policy_kwargs"]),
+                         "humans": spec["env_kwargs"].get("n_humans", 5), "dir": str(path.parent)})
+    return sorted(runs, key=lambda run: (run["humans"], policy_rank(run["policy"]), run["label"]))
 
 
 class GapEpisodes:
