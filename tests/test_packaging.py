@@ -64,3 +64,12 @@ def test_resources_hold_the_assets_and_the_shipped_checkpoints():
     assert "sh-sacgnn_h5.pt" in files
     for name in files:
         assert (CHECKPOINT_DIR / name).is_file(), name
+
+
+def test_package_data_ships_the_report_page_templates():
+    """mjcrowd report --html renders templates/ from the installed package."""
+    folder = ROOT / "mjcrowd" / "evaluation" / "report"
+    shipped = {p for pattern in SETUPTOOLS["package-data"]["mjcrowd.evaluation.report"] for p in folder.glob(pattern)}
+    templates = set((folder / "templates").iterdir())
+    assert {"page.html.j2", "page.css", "page.js"} <= {p.name for p in templates}
+    assert templates <= shipped, f"would ship without {sorted(p.name for p in templates - shipped)}"

@@ -1,0 +1,1 @@
+"""MJCF assets, installed as the data package ``mjcrowd.assets`` (see pyproject.toml)."""

@@ -1,0 +1,1 @@
+"""Shipped checkpoints, installed as the data package ``mjcrowd.checkpoints`` (see pyproject.toml)."""

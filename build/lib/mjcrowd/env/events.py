@@ -1,0 +1,87 @@
+"""What happened in one control step: collision, success, discomfort.
+
+Pure functions of world states, so the env's ``step`` only sequences them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mjcrowd.config import DISCOMFORT_DIST
+from mjcrowd.geometry import closest_approach, distance
+from mjcrowd.worlds.base import StepReport, WorldState
+
+EVENTS = ("success", "collision", "timeout", "running")
+
+
+@dataclasses.dataclass(frozen=True)
+class StepEvents:
+    """The robot's encounters during one step (or at a reset)."""
+
+    gap: float  # smallest robot–human surface distance, m (negative: overlap)
+    disc_collision: bool  # the benchmark discs overlapped
+    contact: bool  # the bodies touched (physical worlds only)
+    collided: bool  # what ends the episode as a collision, by collision_source
+    succeeded: bool  # the robot ended the step within its radius of the goal
+
+    @property
+    def terminated(self) -> bool:
+        return self.collided or self.succeeded
+
+
+def judge(gap: float, contact: bool, collision_source: str, robot_position, robot_radius: float, goal) -> StepEvents:
+    disc_collision = gap < 0.0
+    if collision_source == "disc":
+        collided = disc_collision
+    elif collision_source == "contact":
+        collided = contact
+    else:  # "either"
+        collided = disc_collision or contact
+    succeeded = distance(robot_position, goal) < robot_radius
+    return StepEvents(gap, disc_collision, contact, collided, succeeded)
+
+
+def step_gap(report: StepReport, collision_check: str, before: WorldState, displacement: np.ndarray,
+             dt: float) -> float:
+    """The step's smallest surface gap: over the motion the world reports, or
+    by CrowdNav's check, which moves the humans with their previous step's
+    velocity instead of the one they take (kept to reproduce its numbers)."""
+    if collision_check != "crowdnav":
+        return float(report.min_gap.min())
+    rel_start = before.human_positions - before.robot_position
+    rel_end = rel_start + (before.human_velocities * dt - displacement)
+    centre = closest_approach(rel_start, rel_end)
+    return float((centre - before.robot_radius - before.human_radii).min())
+
+
+def current_gap(state: WorldState) -> float:
+    """Smallest robot–human surface distance now (used at a reset)."""
+    d = state.human_positions - state.robot_position
+    return float((np.hypot(d[:, 0], d[:, 1]) - state.robot_radius - state.human_radii).min())
+
+
+def event_name(events: StepEvents, truncated: bool) -> str:
+    if events.collided:
+        return "collision"
+    if events.succeeded:
+        return "success"
+    return "timeout" if truncated else "running"
+
+
+def is_discomfort(events: StepEvents) -> bool:
+    return not events.terminated and events.gap < DISCOMFORT_DIST
+
+
+class HumanOverlapCounter:
+    """Human pairs whose discs overlap (counted only, as CrowdNav does)."""
+
+    def __init__(self, n_humans: int) -> None:
+        self._i, self._j = np.triu_indices(n_humans, k=1)
+
+    def __call__(self, state: WorldState) -> int:
+        i, j = self._i, self._j
+        d = state.human_positions[i] - state.human_positions[j]
+        reach = state.human_radii[i] + state.human_radii[j]
+        return int(np.count_nonzero(np.hypot(d[:, 0], d[:, 1]) < reach))

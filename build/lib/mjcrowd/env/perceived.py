@@ -1,0 +1,334 @@
+"""What the policy knows of the world: the sensing pipeline behind the observation.
+
+``Sensing`` samples the world every ``sample_period`` into a
+``ViewTimeline`` (``mjcrowd.env.observation``) and builds the observation's
+``robot``, ``humans``, ``humans_mask`` and ``heading`` from the view
+``observation_delay`` seconds old.
+
+Ground truth (``EnvConfig.perception=None``): a sample is the world's state,
+every slot holds its human and the mask is all True. Samples are taken once
+per control step, or every LiDAR scan period when the delay is not a whole
+number of control steps.
+
+Perception (``EnvConfig.perception=PerceptionConfig(...)``), one sample per
+LiDAR scan (20 Hz by default, 5 per control step):
+
+1. the robot's pose estimate drifts (``PoseError``: AMCL-like error, an OU
+   process per axis and for the heading);
+2. the LiDAR slice is cast from the true sensor pose: ``MujocoLidar``
+   (``mj_multiRay``) in the MuJoCo world, from a ``MujocoWorld`` frame hook
+   (``add_frame_hook``, added when the env is built, so it runs before a
+   video recorder's) every scan period inside the step; ``scan_discs`` on the human discs in
+   the kinematic worlds, at the scan times of the step just taken (humans
+   there move at constant velocity within a step, so human i is at
+   p_i + k·τ·v_i at scan k; the robot is interpolated: linearly in the
+   holonomic world, whose robot moves at constant velocity, from the per-tick
+   trace in the unicycle world);
+3. the hits are placed in the world with the *estimated* sensor pose, so
+   the pose error moves the humans as it would on the robot; detections
+   (``detect``) feed the ``Tracker``;
+4. slots: a confirmed track keeps its slot while it lives and is among the
+   N nearest to the robot's estimate; farther tracks are dropped; a new
+   track takes the lowest free slot, nearest first; empty slots are masked.
+   A human's vector is its track's estimate (position, velocity; P_{t-1} the
+   same track's estimate one control step earlier), its radius the known
+   human radius. The robot's vectors carry the pose estimate and its true
+   velocity (odometry).
+
+Before the first observation the start state (everything at rest) is
+scanned ``warmup_scans`` times, so the humans in view are already tracked.
+All noise comes from one generator seeded from the case seed: an episode is
+reproducible and independent of the policy's stream. ``info`` gets the
+episode's running tracking totals (``TrackingMetrics.totals``: additive over
+episodes), scored at the end of every control step against the truth.
+
+``Sensing.seen()`` is what the robot perceived at its latest scan (hits,
+tracks, slots; ``SeenView``), for drawing (``mjcrowd.viz.render``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from mjcrowd.config import EnvConfig
+from mjcrowd.env.observation import EMPTY, ViewTimeline
+from mjcrowd.geometry import wrap_angle
+from mjcrowd.perception.config import PoseErrorConfig, whole_periods
+from mjcrowd.perception.detection import detect
+from mjcrowd.perception.lidar import beam_points, scan_discs
+from mjcrowd.perception.metrics import TrackingMetrics, in_range
+from mjcrowd.perception.tracking import Tracker, Tracks
+
+# Mixed with the case seed for the perception generator (distinct from any
+# other stream drawn from the case seed).
+PERCEPTION_STREAM = 0x70657263
+
+
+@dataclasses.dataclass(frozen=True)
+class Moment:
+    """The true state at one sample time."""
+
+    robot_position: np.ndarray
+    robot_velocity: np.ndarray
+    robot_heading: float
+    human_positions: np.ndarray
+    human_velocities: np.ndarray
+
+
+def _moment(state) -> Moment:
+    return Moment(state.robot_position, state.robot_velocity, state.robot_heading, state.human_positions,
+                  state.human_velocities)
+
+
+def kinematic_moments(world, before, after, samples: int) -> list[Moment]:
+    """The true state at the ``samples`` equally spaced times of the step just
+    taken (the last is ``after`` itself) in a kinematic world."""
+    moments = []
+    trace = world.last_step_trace if hasattr(world, "last_step_trace") else None
+    if trace is not None:
+        ticks = whole_periods(len(trace) - 1, samples, "control ticks per sample")
+    human_step = after.human_velocities * (world.dt / samples)
+    for k in range(1, samples):
+        humans = before.human_positions + k * human_step
+        if trace is None:  # holonomic: the robot moves at constant velocity
+            fraction = k / samples
+            robot = before.robot_position + fraction * (after.robot_position - before.robot_position)
+            moments.append(Moment(robot, after.robot_velocity, after.robot_heading, humans, after.human_velocities))
+        else:
+            x, y, theta, v, _ = trace[k * ticks]
+            moments.append(Moment(np.array([x, y]), np.array([v * math.cos(theta), v * math.sin(theta)]),
+                                  wrap_angle(theta), humans, after.human_velocities))
+    moments.append(_moment(after))
+    return moments
+
+
+@dataclasses.dataclass(frozen=True)
+class SeenView:
+    """What the robot perceived at its latest scan, in the world frame as it
+    believes it (placed with the pose estimate, like everything downstream):
+
+    ``scan_origin`` (2,) and ``scan_heading`` the estimated sensor pose;
+    ``hits`` (M, 2) the finite LiDAR hits; ``tracks`` the confirmed tracks
+    (``Tracks``: ids, positions, velocities); ``slots`` (N,) the track id in
+    each observation slot (``EMPTY`` when masked) and ``mask`` (N,) the slots
+    that hold one. This is the newest sample: with an observation delay the
+    policy acts on an older one. Read-only views: copy to keep.
+    """
+
+    scan_origin: np.ndarray
+    scan_heading: float
+    hits: np.ndarray
+    tracks: Tracks
+    slots: np.ndarray
+    mask: np.ndarray
+
+
+class PoseError:
+    """Error (x, y, θ) of the robot's pose estimate: each component a
+    stationary OU process, sampled every ``period`` seconds."""
+
+    def __init__(self, config: PoseErrorConfig, period: float) -> None:
+        self.sigma = np.array([config.position_sigma, config.position_sigma, config.heading_sigma])
+        self.decay = math.exp(-period / config.correlation_time)
+        self.value = np.zeros(3)
+
+    def reset(self, rng: np.random.Generator) -> np.ndarray:
+        self.value = self.sigma * rng.standard_normal(3)  # from the stationary distribution
+        return self.value
+
+    def advance(self, rng: np.random.Generator) -> np.ndarray:
+        a = self.decay
+        self.value = a * self.value + math.sqrt(1.0 - a * a) * self.sigma * rng.standard_normal(3)
+        return self.value
+
+
+def assign_slots(slots: np.ndarray, track_ids: np.ndarray, track_positions: np.ndarray,
+                 robot_position: np.ndarray) -> np.ndarray:
+    """New slot contents (track id or EMPTY) from the previous ``slots`` (N,)
+    and the live tracks: the N nearest tracks stay, in their slots if they had
+    one; newcomers take the lowest free slots, nearest first. (Python sets:
+    a dozen tracks are cheaper so than with numpy's set routines.)"""
+    n = len(slots)
+    d = track_positions - robot_position
+    order = np.argsort(d[:, 0] ** 2 + d[:, 1] ** 2, kind="stable")
+    kept = track_ids[order[:n]].tolist()  # nearest first
+    keep = set(kept)
+    new = [slot if slot in keep else EMPTY for slot in slots.tolist()]
+    placed = set(new)
+    free = iter([i for i, slot in enumerate(new) if slot == EMPTY])
+    for track in kept:
+        if track not in placed:
+            new[next(free)] = track
+    return np.array(new, dtype=np.int64)
+
+
+class Sensing:
+    """The observation's view of the world for one env (see the module doc).
+
+    Call ``begin(case_seed)`` before the world's reset, ``started(state)``
+    after it, ``stepped(before, after)`` after each world step; then
+    ``observation()`` and ``info()``.
+    """
+
+    def __init__(self, config: EnvConfig, world) -> None:
+        self.config = config
+        self.world = world
+        self.perception = perception = config.perception
+        dt, scan = config.dt, config.scan_period
+        delay_scans = whole_periods(config.observation_delay, scan, "observation_delay")
+        steps = config.observation_delay / dt
+        fine = perception is not None or abs(steps - round(steps)) > 1e-9
+        if fine:
+            self.samples_per_step = whole_periods(dt, scan, "dt")
+            delay = delay_scans
+        else:
+            self.samples_per_step, delay = 1, round(config.observation_delay / dt)
+        self.sample_period = dt / self.samples_per_step
+        n = config.n_humans
+        radii = np.concatenate([[config.robot_body_radius], np.full(n, config.human.radius)])
+        self.timeline = ViewTimeline(n, config.history_len, self.samples_per_step, delay, dt, radii,
+                                     fixed_identities=perception is None)
+        self._truth_ids = np.arange(n)
+        self._hooked = fine and hasattr(world, "add_frame_hook")
+        self._hook = None  # the world's handle, while hooked
+        self._lidar = None
+        self._last_scan = None  # (origin, heading, beam points) of the latest scan, estimated frame
+        if perception is not None:
+            self.lidar_config = perception.lidar
+            self.detection_config = dataclasses.replace(perception.detection, human_radius=config.human.radius)
+            self.tracker = Tracker(perception.tracker)
+            self.metrics = TrackingMetrics(perception.match_radius)
+            self.pose_error = PoseError(perception.pose_error, self.sample_period)
+            self._radii = np.full(n, config.human.radius)
+            self._slots = np.full(n, EMPTY)
+            self._tracks = None
+            if self._hooked:
+                from mjcrowd.perception.lidar import MujocoLidar
+
+                scene = world.scene
+                self._lidar = MujocoLidar(scene.model, scene.data, perception.lidar, scene.robot_body_id,
+                                          robot=scene.robot)
+        self.rng = np.random.default_rng(0)
+        self._warming = False
+        self._due = 0
+        if self._hooked:  # now, so that hooks added later (a video) run after the scan
+            self._hook = world.add_frame_hook(self._on_frame, self.sample_period)
+
+    # -- episode ---------------------------------------------------------------
+
+    def begin(self, case_seed: int) -> None:
+        self.timeline.reset()
+        self.rng = np.random.default_rng([PERCEPTION_STREAM, int(case_seed) % 2**64])
+        if self.perception is not None:
+            self.tracker.reset()
+            self.metrics.reset()
+            self._slots[:] = EMPTY
+            self._tracks = None
+            self._last_scan = None
+            self.pose_error.reset(self.rng)
+            self._first_scan = True
+        if self._hooked and self._hook is None:  # after close()
+            self._hook = self.world.add_frame_hook(self._on_frame, self.sample_period)
+        self._warming = True
+
+    def started(self, state) -> None:
+        """After the world's reset: sample 0 (in the MuJoCo world the hook took it)."""
+        if not self._hooked:
+            self._sample(_moment(state))
+        self._warming = False
+        self._due = 1
+        self._expect()
+
+    def stepped(self, before, after) -> None:
+        self._due += self.samples_per_step
+        if not self._hooked:
+            if self.samples_per_step == 1:
+                self._sample(_moment(after))
+            else:
+                for moment in kinematic_moments(self.world, before, after, self.samples_per_step):
+                    self._sample(moment)
+        self._expect()
+        if self.perception is not None:
+            sensor = after.robot_position  # the slice's origin, within mm of it
+            self.metrics.update(after.human_positions, after.human_velocities,
+                                in_range(sensor, after.human_positions, self.lidar_config.max_range), self._tracks)
+
+    def observation(self) -> dict[str, np.ndarray]:
+        vectors, mask, heading = self.timeline.vectors()
+        return {"robot": vectors[0], "humans": vectors[1:], "humans_mask": mask,
+                "heading": np.array([wrap_angle(heading)])}
+
+    def info(self) -> dict | None:
+        """The episode's tracking totals so far (None with ground truth)."""
+        return None if self.perception is None else self.metrics.totals()
+
+    def seen(self) -> SeenView | None:
+        """What the robot perceived at its latest scan (``SeenView``); None
+        with ground truth or before the first scan since ``begin``."""
+        if self.perception is None or self._last_scan is None or self._tracks is None:
+            return None
+        origin, heading, points = self._last_scan
+        return SeenView(origin, heading, points[np.isfinite(points[:, 0])], self._tracks, self._slots,
+                        self._slots != EMPTY)
+
+    def close(self) -> None:
+        if self._hook is not None:
+            self.world.remove_frame_hook(self._hook)
+            self._hook = None
+
+    # -- samples ---------------------------------------------------------------
+
+    def _expect(self) -> None:
+        if self.timeline.count != self._due:
+            raise RuntimeError(
+                f"perception took {self.timeline.count} samples where {self._due} were due: was its MuJoCo "
+                "frame hook (which feeds the LiDAR) removed from the world?"
+            )
+
+    def _on_frame(self, _time: float) -> None:
+        scene = self.world.scene
+        if self.perception is None:
+            self._sample(Moment(scene.robot_position(), scene.robot_velocity(), scene.robot_heading(),
+                                scene.human_positions(), scene.human_velocities()))
+        else:  # the truth of the humans is only needed to score, at the step's end
+            self._sample(Moment(scene.robot_position(), scene.robot_velocity(), scene.robot_heading(), None, None))
+
+    def _sample(self, moment: Moment) -> None:
+        if self.perception is None:
+            self.timeline.record(moment.robot_position, moment.robot_velocity, moment.robot_heading,
+                                 moment.human_positions, moment.human_velocities, self._truth_ids)
+            return
+        scans = self.perception.warmup_scans if self._warming else 1
+        for _ in range(scans):
+            error = self.pose_error.value if self._first_scan else self.pose_error.advance(self.rng)
+            self._first_scan = False
+            tracks = self._scan(moment, error)
+        self._tracks = tracks
+        self._slots = slots = assign_slots(self._slots, tracks.ids, tracks.positions, moment.robot_position + error[:2])
+        positions = np.zeros((len(slots), 2))
+        velocities = np.zeros((len(slots), 2))
+        filled = slots != EMPTY
+        if filled.any():
+            rows = np.searchsorted(tracks.ids, slots[filled])  # track ids are increasing
+            positions[filled] = tracks.positions[rows]
+            velocities[filled] = tracks.velocities[rows]
+        self.timeline.record(moment.robot_position + error[:2], moment.robot_velocity,
+                             moment.robot_heading + error[2], positions, velocities, slots)
+
+    def _scan(self, moment: Moment, error: np.ndarray) -> Tracks:
+        lidar = self.lidar_config
+        if self._lidar is not None:
+            ranges = self._lidar.scan(self.rng)
+            origin, heading = self._lidar.origin, self._lidar.heading
+        else:
+            origin, heading = moment.robot_position, moment.robot_heading
+            ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng)
+        origin = origin + error[:2]
+        heading = heading + error[2]
+        points = beam_points(ranges, origin, heading, lidar)
+        self._last_scan = (origin, heading, points)
+        found = detect(points, origin, self.detection_config)
+        return self.tracker.step(found.centres)

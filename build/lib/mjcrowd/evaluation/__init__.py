@@ -1,0 +1,1 @@
+"""Scoring policies: episodes, metrics, the two-world gap and the paper's tables."""

@@ -1,0 +1,31 @@
+"""The per-scenario table: success of each gap run by scenario family
+(``env_kwargs["scenario"]``), shown once runs of more than CrowdNav's
+circle crossing are present."""
+
+from __future__ import annotations
+
+from mjcrowd.evaluation.report.labels import WORLD_NAMES
+from mjcrowd.evaluation.report.tables import Table
+from mjcrowd.evaluation.statistics import format_rate
+
+DEFAULT_SCENARIO = "circle_crossing"  # EnvConfig's default: a spec without the key ran it
+
+
+def scenario_of(run: dict) -> str:
+    return run["env_kwargs"].get("scenario", DEFAULT_SCENARIO)
+
+
+def scenario_table(runs: list[dict]) -> Table | None:
+    """One row per scenario, policy and crowd size; None while every run is circle crossing."""
+    if all(scenario_of(run) == DEFAULT_SCENARIO for run in runs):
+        return None
+    headers = ["scenario", "policy", "humans",
+               *(f"{name}: {what}" for name in WORLD_NAMES.values() for what in ("success [95 %]", "collision"))]
+    rows = []
+    for run in sorted(runs, key=scenario_of):
+        cells = []
+        for world in WORLD_NAMES:
+            s = run["summaries"][world]
+            cells += [format_rate(s["success_rate"], s["episodes"]), f"{s['collision_rate']:.3f}"]
+        rows.append([scenario_of(run), run["label"], str(run["humans"]), *cells])
+    return Table("Per scenario family", headers, rows)

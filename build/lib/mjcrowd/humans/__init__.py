@@ -1,0 +1,1 @@
+"""Humans: their body constants and the ORCA crowd that moves them."""

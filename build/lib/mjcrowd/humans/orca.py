@@ -1,0 +1,140 @@
+"""ORCA velocities through RVO2 itself (the ``pyrvo`` binding of RVO2 2.x).
+
+CrowdNav gives every human its own RVO2 simulator holding that human and the
+agents it can see, and keeps only that human's new velocity. ORCA for one agent
+reads only its neighbours' current positions and velocities, so a single
+simulator holding every human (and the robot when it is visible) yields the
+same velocities for all humans in one call; ``tests/test_orca.py`` checks this
+against the per-human construction on random scenes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyrvo
+
+from mjcrowd.config import CONTROL_DT, OrcaConfig
+from mjcrowd.humans.base import Crowd
+
+
+def preferred_velocity(position, goal) -> tuple[float, float]:
+    """Towards the goal, scaled to unit length when longer than 1 (as CrowdNav)."""
+    dx, dy = goal[0] - position[0], goal[1] - position[1]
+    length = (dx * dx + dy * dy) ** 0.5
+    if length > 1.0:
+        return dx / length, dy / length
+    return dx, dy
+
+
+class RvoSolver:
+    """One RVO2 simulator with a fixed set of agents; states are set every call."""
+
+    def __init__(self, radii, max_speeds, config: OrcaConfig, dt: float) -> None:
+        self._sim = pyrvo.RVOSimulator()
+        self._sim.set_time_step(dt)
+        margin = config.radius_margin + config.safety_space
+        for radius, max_speed in zip(radii, max_speeds):
+            self._sim.add_agent(
+                (0.0, 0.0),
+                config.neighbor_dist,
+                config.max_neighbors,
+                config.time_horizon,
+                config.time_horizon_obst,
+                float(radius) + margin,
+                float(max_speed),
+                (0.0, 0.0),
+            )
+        self.n_agents = len(radii)
+
+    def solve(self, positions, velocities, pref_velocities, n_out: int) -> list[tuple[float, float]]:
+        """New velocities of the first ``n_out`` agents; inputs are (x, y) sequences."""
+        sim = self._sim
+        for i, (p, v, u) in enumerate(zip(positions, velocities, pref_velocities)):
+            sim.set_agent_position(i, p)
+            sim.set_agent_velocity(i, v)
+            sim.set_agent_pref_velocity(i, u)
+        sim.do_step()
+        return [sim.get_agent_velocity(i).to_tuple() for i in range(n_out)]
+
+
+class OrcaCrowd(Crowd):
+    """Each human's ORCA velocity for one control step (the ``Crowd`` "orca").
+
+    Humans see each other, and the robot only when ``robot_visible``. Every
+    human steers towards its goal and keeps running ORCA after reaching it.
+    Deterministic and memoryless: ``reset`` has nothing to do, and the
+    velocities hold for the whole step (no per-tick hook).
+    """
+
+    @classmethod
+    def from_env_config(cls, config) -> "OrcaCrowd":
+        """The crowd an ``EnvConfig`` asks for (the crowd registry's "orca")."""
+        return cls(
+            n_humans=config.n_humans,
+            human_radius=config.human.radius,
+            human_v_pref=config.human.v_pref,
+            robot_radius=config.robot_body_radius,
+            robot_visible=config.robot_visible,
+            config=config.orca,
+            dt=config.dt,
+        )
+
+    def __init__(
+        self,
+        n_humans: int,
+        human_radius: float,
+        human_v_pref: float,
+        robot_radius: float,
+        robot_visible: bool,
+        config: OrcaConfig = OrcaConfig(),
+        dt: float = CONTROL_DT,
+    ) -> None:
+        radii = [human_radius] * n_humans
+        # CrowdNav gives the other agents in a human's simulator max speed 1.
+        speeds = [human_v_pref] * n_humans
+        if robot_visible:
+            radii.append(robot_radius)
+            speeds.append(1.0)
+        self.n_humans = n_humans
+        self.robot_visible = robot_visible
+        self._solver = RvoSolver(radii, speeds, config, dt)
+
+    def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
+        positions = human_pos.tolist()
+        velocities = human_vel.tolist()
+        prefs = [preferred_velocity(p, g) for p, g in zip(positions, human_goals.tolist())]
+        if self.robot_visible:
+            positions.append(robot_pos.tolist())
+            velocities.append(robot_vel.tolist())
+            prefs.append((0.0, 0.0))
+        return np.array(self._solver.solve(positions, velocities, prefs, self.n_humans))
+
+
+def crowdnav_orca_velocity(
+    self_position,
+    self_velocity,
+    self_goal,
+    self_radius: float,
+    self_v_pref: float,
+    other_positions,
+    other_velocities,
+    other_radii,
+    config: OrcaConfig = OrcaConfig(),
+    dt: float = CONTROL_DT,
+) -> tuple[float, float]:
+    """One agent's ORCA velocity built exactly as CrowdNav's ``ORCA.predict``.
+
+    The agent is added first, the others after it with max speed 1 and zero
+    preferred velocity (their goals are unknown to it).
+    """
+    n_others = len(other_positions)
+    solver = RvoSolver(
+        [self_radius, *other_radii], [self_v_pref] + [1.0] * n_others, config, dt
+    )
+    pref = [preferred_velocity(self_position, self_goal)] + [(0.0, 0.0)] * n_others
+    return solver.solve(
+        [tuple(self_position), *map(tuple, other_positions)],
+        [tuple(self_velocity), *map(tuple, other_velocities)],
+        pref,
+        1,
+    )[0]

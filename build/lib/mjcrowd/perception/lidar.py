@@ -1,0 +1,303 @@
+"""A simulated 2D LiDAR: one horizontal slice of a VLP-16-like scanner.
+
+The VLP-16 has no beam at 0° elevation (its nearest are ±1°), so the slice is
+an idealisation: a plane at ``mount_height`` above the robot's root body, swept over
+360° in ``n_beams`` equal steps. Beam k points at ``heading - π + k·Δ``
+(Δ = 2π / n_beams): beam 0 looks backwards, so the seam of the sweep, where
+segmentation must wrap around, lies behind the robot.
+
+Two ray casters return the same thing, ranges (n_beams,) with ``inf`` where a
+beam hits nothing within ``max_range``:
+
+- ``scan_discs``: exact ray–disc intersection in numpy, for kinematic worlds
+  whose humans are discs;
+- ``MujocoLidar``: ``mujoco.mj_multiRay`` on a compiled scene.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from mjcrowd.validation import non_negative, positive, require
+
+
+@dataclasses.dataclass(frozen=True)
+class LidarConfig:
+    """The scanner. Defaults: VLP-16 at 20 Hz. Its azimuth step follows the
+    rate: 0.1° at 5 Hz, 0.2° at 10 Hz, 0.4° at 20 Hz (Velodyne's manual).
+
+    20 Hz (0.4°, 900 beams) because 0.05 s divides the 0.25 s control step
+    into 5 whole scans; 10 Hz would give 2.5 scans a step and 5 Hz 1.25. A
+    person 10 m away (0.6 m wide) still gets ~8 beams.
+    """
+
+    scan_rate: float = 20.0  # Hz, rotations per second
+    azimuth_step_deg: float = 0.4
+    max_range: float = 100.0  # m, the VLP-16's rated range
+    # "Accuracy ±3 cm (typical)" read as one standard deviation: the
+    # pessimistic reading (±3 cm as a 2σ bound would give 0.015 m).
+    range_sigma: float = 0.03  # m
+    # m above the robot's root body; None (default): the robot's own sensor
+    # mount (RobotSpec.sensor_mount_height; the SCOUT MINI's 0.45 m).
+    mount_height: float | None = None
+
+    def __post_init__(self) -> None:
+        positive("scan_rate", self.scan_rate)
+        positive("azimuth_step_deg", self.azimuth_step_deg)
+        positive("max_range", self.max_range)
+        non_negative("range_sigma", self.range_sigma)
+        if self.mount_height is not None:
+            non_negative("mount_height", self.mount_height)
+        beams = 360.0 / self.azimuth_step_deg
+        require(
+            abs(beams - round(beams)) < 1e-6,
+            f"azimuth_step_deg must divide 360, got {self.azimuth_step_deg!r}",
+        )
+
+    @property
+    def n_beams(self) -> int:
+        return int(round(360.0 / self.azimuth_step_deg))
+
+    @property
+    def scan_period(self) -> float:
+        return 1.0 / self.scan_rate
+
+    def scans_per(self, control_dt: float) -> int:
+        """Whole scans in one control step; a ValueError if they are not whole."""
+        scans = control_dt * self.scan_rate
+        require(
+            abs(scans - round(scans)) < 1e-9 and round(scans) >= 1,
+            f"scan_rate {self.scan_rate:g} Hz gives {scans:g} scans per {control_dt:g} s step, not a whole number",
+        )
+        return int(round(scans))
+
+    def beam_angles(self) -> np.ndarray:
+        """Beam directions relative to the heading, (n_beams,) rad, from -π."""
+        return -math.pi + np.arange(self.n_beams) * (2.0 * math.pi / self.n_beams)
+
+
+@functools.lru_cache(maxsize=8)
+def _unit_directions(n_beams: int) -> np.ndarray:
+    """(n_beams, 2) beam directions at heading 0 (read-only, shared)."""
+    angles = -math.pi + np.arange(n_beams) * (2.0 * math.pi / n_beams)
+    directions = np.stack((np.cos(angles), np.sin(angles)), axis=1)
+    directions.flags.writeable = False
+    return directions
+
+
+def beam_directions(heading: float, config: LidarConfig) -> np.ndarray:
+    """(n_beams, 2) world-frame unit direction of every beam."""
+    c, s = math.cos(heading), math.sin(heading)
+    return _unit_directions(config.n_beams) @ np.array([[c, s], [-s, c]])
+
+
+def add_range_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generator | None) -> np.ndarray:
+    """Gaussian range noise on the finite hits, in place; ``rng=None`` is noise-free."""
+    if rng is None or config.range_sigma == 0.0:
+        return ranges
+    hit = np.isfinite(ranges)
+    ranges[hit] += rng.normal(0.0, config.range_sigma, int(hit.sum()))
+    np.maximum(ranges, 0.0, out=ranges)
+    return ranges
+
+
+def scan_discs(
+    origin: np.ndarray,
+    heading: float,
+    centres: np.ndarray,
+    radii: np.ndarray,
+    config: LidarConfig,
+    rng: np.random.Generator | None,
+) -> np.ndarray:
+    """Ranges (n_beams,) from ``origin`` (2,) to discs ``centres`` (N, 2) of
+    ``radii`` (N,); ``inf`` where a beam hits nothing within ``max_range``.
+
+    Each beam keeps its nearest hit, so a disc hidden behind another gets no
+    beam: occlusion is exact. A sensor inside a disc sees its far wall (as
+    ``mj_ray`` does). Noise is drawn from ``rng`` after the nearest hit is
+    chosen; ``rng=None`` gives the noise-free scan.
+    """
+    directions = beam_directions(heading, config)  # (B, 2)
+    relative = np.asarray(centres, dtype=float).reshape(-1, 2) - np.asarray(origin, dtype=float)
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(relative),))
+    # Ray p = t·d meets |p - c| = r where t² - 2bt + (|c|² - r²) = 0, b = d·c.
+    b = directions @ relative.T  # (B, N)
+    c = np.einsum("ij,ij->i", relative, relative) - radii**2  # (N,)
+    discriminant = b * b - c
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(discriminant)
+    near, far = b - root, b + root
+    t = np.where(near >= 0.0, near, far)  # far root when the origin is inside
+    t = np.where((discriminant >= 0.0) & (t >= 0.0), t, np.inf)
+    ranges = t.min(axis=1) if len(relative) else np.full(config.n_beams, np.inf)
+    ranges[ranges > config.max_range] = np.inf
+    return add_range_noise(ranges, config, rng)
+
+
+def beam_points(ranges: np.ndarray, origin: np.ndarray, heading: float, config: LidarConfig) -> np.ndarray:
+    """World-frame hit point of every beam, (n_beams, 2), NaN where it missed.
+    Kept in beam order: jump segmentation needs the neighbours."""
+    finite = np.where(np.isfinite(ranges), ranges, np.nan)
+    return np.asarray(origin, dtype=float) + finite[:, None] * beam_directions(heading, config)
+
+
+def scan_points(ranges: np.ndarray, origin: np.ndarray, heading: float, config: LidarConfig) -> np.ndarray:
+    """World-frame points (M, 2) of the finite hits, in beam order."""
+    points = beam_points(ranges, origin, heading, config)
+    return points[np.isfinite(ranges)]
+
+
+class MujocoLidar:
+    """The slice cast with ``mj_multiRay`` from a body of a compiled model.
+
+    The sensor sits ``mount_height`` above ``body_id``'s origin (the
+    config's, else the ``robot``'s sensor mount, by default the default
+    robot's; along its z
+    axis) and its rays follow the body's full orientation, so a pitching
+    chassis tilts the slice as on the robot. ``ranges`` are along the tilted
+    rays; the 2D helpers (``scan_points``) treat them as planar, an error
+    below 0.1 % for tilts under 2.5°. ``origin`` and ``heading`` give the
+    sensor's planar pose at the latest scan.
+
+    Exclusions: ``body_id``'s own geoms (``bodyexclude``), and static geoms
+    (the floor, ``flg_static=False``). ``bodyexclude`` does not cover child
+    bodies (the wheels), but at 0.45 m no robot geom is in the slice.
+    ``geom_groups`` limits the hits to those groups (None: all groups).
+
+    ``cull`` (default): only beams that can meet a geom are cast. Every
+    candidate geom's bounding sphere (``geom_rbound``) cuts the scan plane in
+    a disc, which spans an interval of azimuths from the sensor; the beams
+    outside every interval (widened by one beam each side) cannot hit and
+    are left as misses. A beam's result does not depend on the other beams,
+    so the scan is the same as casting all of them (a test checks it), for a
+    fraction of the cost when the humans cover a fraction of the sweep. An
+    upright capsule or cylinder (a human) gets the tighter disc of its radius
+    around its axis: its bounding sphere also covers its height.
+
+    Arrays are allocated once; ``scan`` returns a view that the next scan
+    overwrites (copy it to keep it).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        config: LidarConfig,
+        body_id: int,
+        geom_groups: tuple[int, ...] | None = None,
+        cull: bool = True,
+        robot=None,
+    ) -> None:
+        import mujoco  # here, not at module level: the kinematic worlds' perception does without it
+
+        require(0 <= body_id < model.nbody, f"body_id must name a body of the model, got {body_id!r}")
+        self._multi_ray = mujoco.mj_multiRay
+        self.model, self.data, self.config, self.body_id = model, data, config, int(body_id)
+        n = config.n_beams
+        angles = config.beam_angles()
+        self._local_directions = np.stack((np.cos(angles), np.sin(angles), np.zeros(n)), axis=1)
+        self.mount_height = config.mount_height
+        if self.mount_height is None:
+            from mjcrowd.robots import robot_spec
+
+            self.mount_height = (robot or robot_spec()).sensor_mount_height
+        self._mount = np.array([0.0, 0.0, self.mount_height])
+        self._vec = np.empty((n, 3))
+        self._pnt = np.empty(3)
+        self._dist = np.empty(n)
+        self.geom_ids = np.empty(n, dtype=np.int32)  # hit geom per beam, -1 for none
+        if geom_groups is None:
+            self._groups = None
+        else:
+            require(all(0 <= g < 6 for g in geom_groups), f"geom_groups must lie in 0..5, got {geom_groups!r}")
+            self._groups = np.zeros(6, dtype=np.uint8)
+            self._groups[list(geom_groups)] = 1
+        self._ranges = np.empty(n)
+        self.origin = np.zeros(2)
+        self.heading = 0.0
+        # Geoms a beam could hit: not static, not the excluded body's, in the groups.
+        bodies = model.geom_bodyid
+        candidate = (model.body_weldid[bodies] != 0) & (bodies != self.body_id)
+        if geom_groups is not None:
+            candidate &= np.isin(model.geom_group, geom_groups)
+        self._candidates = np.flatnonzero(candidate)
+        self._rbound = model.geom_rbound[self._candidates] * (1.0 + 1e-9) + 1e-9
+        types = model.geom_type[self._candidates]
+        self._round = np.isin(types, (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER))
+        self._radius = model.geom_size[self._candidates, 0] * (1.0 + 1e-9) + 1e-9
+        # A zero rbound means unbounded (planes, height fields): no culling then.
+        self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
+
+    def scan(self, rng: np.random.Generator | None = None) -> np.ndarray:
+        """Ranges (n_beams,) at the current ``data`` (positions as of the
+        latest ``mj_forward``/``mj_step``); ``inf`` where nothing is hit."""
+        rotation = self.data.xmat[self.body_id].reshape(3, 3)
+        np.matmul(rotation, self._mount, out=self._pnt)
+        self._pnt += self.data.xpos[self.body_id]
+        np.matmul(self._local_directions, rotation.T, out=self._vec)
+        ranges = self._ranges
+        beams = self._beams_to_cast(rotation) if self.cull else None
+        if beams is None:
+            self._multi_ray(
+                self.model, self.data, self._pnt, self._vec.reshape(-1), self._groups, False,
+                self.body_id, self.geom_ids, self._dist, None, self.config.n_beams, self.config.max_range,
+            )
+            ranges[:] = self._dist
+        else:
+            ranges[:] = np.inf
+            self.geom_ids[:] = -1
+            if len(beams):
+                dist, ids = np.empty(len(beams)), np.empty(len(beams), dtype=np.int32)
+                self._multi_ray(
+                    self.model, self.data, self._pnt, self._vec[beams].reshape(-1), self._groups, False,
+                    self.body_id, ids, dist, None, len(beams), self.config.max_range,
+                )
+                ranges[beams] = dist
+                self.geom_ids[beams] = ids
+        ranges[self.geom_ids < 0] = np.inf  # mj_multiRay writes -1 for a miss
+        ranges[ranges > self.config.max_range] = np.inf
+        self.origin[:] = self._pnt[:2]
+        self.heading = math.atan2(rotation[1, 0], rotation[0, 0])
+        return add_range_noise(ranges, self.config, rng)
+
+    def _beams_to_cast(self, rotation: np.ndarray) -> np.ndarray | None:
+        """Indices of the beams that may hit a candidate geom; None: all of them."""
+        relative = self.data.geom_xpos[self._candidates] - self._pnt  # (C, 3)
+        height = relative @ rotation[:, 2]  # above the scan plane
+        rbound = self._rbound
+        cut = np.abs(height) < rbound
+        if not cut.any():
+            return np.empty(0, dtype=int)
+        reach = np.sqrt(np.maximum(rbound**2 - height**2, 0.0))  # radius of the cut disc
+        if self._round.any():
+            # A round geom lies within its radius of its axis, so its cut lies
+            # within radius / cos(tilt) of where the axis meets the plane.
+            axes = self.data.geom_xmat[self._candidates].reshape(-1, 3, 3)[:, :, 2]
+            cos_tilt = axes @ rotation[:, 2]
+            upright = self._round & (np.abs(cos_tilt) > 0.5)
+            relative = relative.copy()
+            relative[upright] -= axes[upright] * (height[upright] / cos_tilt[upright])[:, None]
+            reach[upright] = np.minimum(reach[upright], self._radius[upright] / np.abs(cos_tilt[upright]))
+        relative, reach = relative[cut], reach[cut]
+        x, y = (relative @ rotation[:, :2]).T
+        distance = np.hypot(x, y)
+        if (distance <= reach).any():  # the sensor is inside one: every beam may hit
+            return None
+        half = np.arcsin(reach / distance)
+        n, step = self.config.n_beams, 2.0 * math.pi / self.config.n_beams
+        centre = (np.arctan2(y, x) + math.pi) / step  # beam k points at -π + k·step
+        low = np.floor(centre - half / step).astype(int) - 1
+        high = np.ceil(centre + half / step).astype(int) + 1
+        if (high - low + 1 >= n).any():
+            return None
+        # The union of the intervals [lo, hi] (mod n) by a difference array: +1
+        # where one starts, -1 past its end; a wrapping one also covers beam 0 on.
+        lo, hi = low % n, high % n
+        marks = np.bincount(lo, minlength=n + 1) - np.bincount(hi + 1, minlength=n + 1)
+        marks[0] += np.count_nonzero(lo > hi)
+        selected = np.cumsum(marks[:n]) > 0
+        return np.flatnonzero(selected)

@@ -1,0 +1,202 @@
+"""Multi-target tracking of detected humans: constant-velocity Kalman filters.
+
+The leg_tracker setting (angusleigh/leg_tracker, ``joint_leg_tracker.py``):
+
+- state [x, y, vx, vy], dt = the scan period, F the constant-velocity model;
+- process noise Q = σ_q²·I on all four states, with σ_q hand-tuned per scan
+  rate: 0.0667 at 7.5 Hz, 0.05 at 10 Hz, 0.0333 at 15 Hz, i.e. σ_q = 0.5·dt,
+  which this module extends to any rate (0.025 at 20 Hz);
+- measurement σ 0.1 m for the update but an inflated σ (0.1 + 0.4 m) for
+  association, so a detection a few decimetres off still joins its track;
+- P₀ = 0.5·I at birth, with zero velocity;
+- global nearest neighbour: ``linear_sum_assignment`` on the squared
+  Mahalanobis distance, pairs beyond a chi-square gate dropped;
+- deletion when a position σ exceeds 0.9 m.
+
+Added here: with leg_tracker's small Q a coasting track takes tens of seconds
+to reach 0.9 m, so a track is also deleted after ``max_coast_time`` without a
+detection. Births: every unassigned detection starts a tentative track; it is
+confirmed after ``confirm_hits`` associated scans and deleted at its first
+miss until then, so one-scan clutter never becomes a track.
+
+The filter is vectorised over tracks ((K, 4) states, (K, 4, 4) covariances):
+at 5-10 humans and 5 scans per control step the cost is numpy's per-call
+overhead, which a per-track loop would multiply by K.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mjcrowd.validation import at_least, positive, require
+
+# Chi-square quantiles, 2 degrees of freedom: -2·ln(1 - p).
+CHI2_2DOF_99 = 9.2103
+
+
+def _assignment():
+    """``scipy.optimize.linear_sum_assignment``, imported on first use: scipy
+    costs ~0.3 s to import, and ``mjcrowd.config`` imports this package."""
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment
+
+
+@dataclasses.dataclass(frozen=True)
+class TrackerConfig:
+    scan_period: float = 0.05  # s, dt of the filter (LidarConfig.scan_period)
+    process_sigma: float | None = None  # None: leg_tracker's 0.5·dt
+    measurement_sigma: float = 0.1  # m, for the update
+    association_sigma: float = 0.5  # m, for the gate and the assignment cost
+    initial_variance: float = 0.5  # P₀ = initial_variance·I
+    gate: float = CHI2_2DOF_99  # on the squared Mahalanobis distance
+    max_position_sigma: float = 0.9  # m
+    max_coast_time: float = 2.0  # s without a detection before deletion
+    confirm_hits: int = 3
+
+    def __post_init__(self) -> None:
+        positive("scan_period", self.scan_period)
+        if self.process_sigma is not None:
+            positive("process_sigma", self.process_sigma)
+        positive("measurement_sigma", self.measurement_sigma)
+        positive("association_sigma", self.association_sigma)
+        positive("initial_variance", self.initial_variance)
+        positive("gate", self.gate)
+        positive("max_position_sigma", self.max_position_sigma)
+        require(
+            self.initial_variance < self.max_position_sigma**2,
+            f"initial_variance {self.initial_variance!r} must be below max_position_sigma² "
+            f"({self.max_position_sigma**2:g}), or a new track is deleted at birth",
+        )
+        positive("max_coast_time", self.max_coast_time)
+        at_least("confirm_hits", self.confirm_hits, 1)
+
+    @property
+    def q_sigma(self) -> float:
+        return 0.5 * self.scan_period if self.process_sigma is None else self.process_sigma
+
+
+@dataclasses.dataclass(frozen=True)
+class Tracks:
+    """K tracks (world frame); row i of every array is track ``ids[i]``."""
+
+    ids: np.ndarray  # (K,) int, persistent for a track's life, never reused
+    positions: np.ndarray  # (K, 2)
+    velocities: np.ndarray  # (K, 2)
+    position_sigmas: np.ndarray  # (K,) the larger of the x and y standard deviations
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def as_array(self) -> np.ndarray:
+        """(K, 6) rows of (id, x, y, vx, vy, position σ)."""
+        return np.column_stack((self.ids, self.positions, self.velocities, self.position_sigmas))
+
+
+def _inverse_2x2(m: np.ndarray) -> np.ndarray:
+    a, b, c, d = m[..., 0, 0], m[..., 0, 1], m[..., 1, 0], m[..., 1, 1]
+    det = a * d - b * c
+    return np.stack((np.stack((d, -b), -1), np.stack((-c, a), -1)), -2) / det[..., None, None]
+
+
+class Tracker:
+    """Call ``step`` once per scan with that scan's detections."""
+
+    def __init__(self, config: TrackerConfig | None = None) -> None:
+        self.config = config = config or TrackerConfig()
+        dt = config.scan_period
+        self._F = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+        self._Q = config.q_sigma**2 * np.eye(4)
+        self._R = config.measurement_sigma**2 * np.eye(2)
+        self._R_gate = config.association_sigma**2 * np.eye(2)
+        self._max_coast = int(np.floor(config.max_coast_time / dt + 1e-9))
+        self.reset()
+
+    def reset(self) -> None:
+        """No tracks; ids start again from 0."""
+        self._x = np.empty((0, 4))
+        self._P = np.empty((0, 4, 4))
+        self._ids = np.empty(0, dtype=int)
+        self._hits = np.empty(0, dtype=int)
+        self._misses = np.empty(0, dtype=int)  # consecutive scans without a detection
+        self._next_id = 0
+
+    def step(self, detections: np.ndarray) -> Tracks:
+        """Predict, associate ``detections`` (M, 2), update, delete, give birth;
+        returns the confirmed tracks."""
+        z = np.asarray(detections, dtype=float).reshape(-1, 2)
+        self._predict()
+        rows, cols = self._associate(z)
+        self._update(rows, z[cols])
+        missed = np.ones(len(self._x), dtype=bool)
+        missed[rows] = False
+        self._hits[rows] += 1
+        self._misses[rows] = 0
+        self._misses[missed] += 1
+        self._delete(missed)
+        unassigned = np.ones(len(z), dtype=bool)
+        unassigned[cols] = False
+        self._birth(z[unassigned])
+        return self.tracks()
+
+    def tracks(self, include_tentative: bool = False) -> Tracks:
+        keep = slice(None) if include_tentative else self._hits >= self.config.confirm_hits
+        sigma = np.sqrt(np.maximum(self._P[:, 0, 0], self._P[:, 1, 1]))
+        return Tracks(
+            self._ids[keep].copy(), self._x[keep, :2].copy(), self._x[keep, 2:].copy(), sigma[keep],
+        )
+
+    # -- the filter ------------------------------------------------------------
+
+    def _predict(self) -> None:
+        self._x = self._x @ self._F.T
+        self._P = self._F @ self._P @ self._F.T + self._Q
+
+    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Track rows and detection columns of the gated optimal assignment."""
+        if len(self._x) == 0 or len(z) == 0:
+            return np.empty(0, dtype=int), np.empty(0, dtype=int)
+        S_inv = _inverse_2x2(self._P[:, :2, :2] + self._R_gate)  # (K, 2, 2)
+        innovation = z[None, :, :] - self._x[:, None, :2]  # (K, M, 2)
+        d2 = np.einsum("kmi,kij,kmj->km", innovation, S_inv, innovation)
+        # Out-of-gate pairs get a cost above any in-gate one, then are dropped:
+        # the assignment must not trade a gated pair for an impossible one.
+        cost = np.where(d2 <= self.config.gate, d2, 1e6)
+        rows, cols = _assignment()(cost)
+        inside = d2[rows, cols] <= self.config.gate
+        return rows[inside], cols[inside]
+
+    def _update(self, rows: np.ndarray, z: np.ndarray) -> None:
+        if len(rows) == 0:
+            return
+        x, P = self._x[rows], self._P[rows]
+        S_inv = _inverse_2x2(P[:, :2, :2] + self._R)
+        gain = P[:, :, :2] @ S_inv  # (n, 4, 2): P Hᵀ S⁻¹ with H = [I 0]
+        self._x[rows] = x + np.einsum("nij,nj->ni", gain, z - x[:, :2])
+        P = P - gain @ P[:, :2, :]  # (I - K H) P
+        self._P[rows] = 0.5 * (P + P.transpose(0, 2, 1))
+
+    def _delete(self, missed: np.ndarray) -> None:
+        c = self.config
+        sigma2 = np.maximum(self._P[:, 0, 0], self._P[:, 1, 1])
+        tentative = self._hits < c.confirm_hits
+        dead = (sigma2 > c.max_position_sigma**2) | (self._misses > self._max_coast) | (tentative & missed)
+        if dead.any():
+            alive = ~dead
+            self._x, self._P, self._ids = self._x[alive], self._P[alive], self._ids[alive]
+            self._hits, self._misses = self._hits[alive], self._misses[alive]
+
+    def _birth(self, z: np.ndarray) -> None:
+        n = len(z)
+        if n == 0:
+            return
+        x = np.zeros((n, 4))
+        x[:, :2] = z
+        self._x = np.concatenate((self._x, x))
+        self._P = np.concatenate((self._P, np.broadcast_to(self.config.initial_variance * np.eye(4), (n, 4, 4))))
+        self._ids = np.concatenate((self._ids, self._next_id + np.arange(n)))
+        self._next_id += n
+        self._hits = np.concatenate((self._hits, np.ones(n, dtype=int)))
+        self._misses = np.concatenate((self._misses, np.zeros(n, dtype=int)))

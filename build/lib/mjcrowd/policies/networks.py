@@ -1,0 +1,281 @@
+"""SH-SACGNN networks at the paper's sizes (section III, IV-B).
+
+    history vectors ──► SubgraphEncoder ──► agent features h_i (128)
+    h_0..h_N ──► SelfAttentionGNN (one layer, Q/K/V 128) ──► robot node ⊕ [goal, v_pref]
+    state feature ──► Actor (256,256,256): tanh-squashed Gaussian × action bound
+                  ──► TwinCritic (256,256,256) each, on [state, action]
+                  ──► SelectionQ (256,256), on [state, action]
+
+One encoder (subgraph + GNN) is shared by all heads, as the paper's Fig. 2
+draws it: it is trained by the critic's TD loss; the actor and the selection
+network read its features detached.
+
+Masks: every forward that reads agents takes an optional ``mask`` (B, 1+N)
+bool, True for the agents present (the robot always). An absent agent gets a
+score of -inf in the attention, so its weight is exactly 0 and nothing of its
+vector reaches the robot's node. ``mask=None`` (what training passes) is
+every agent present, and an all-True mask gives bit-identical outputs:
+``masked_fill`` then changes no score.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import torch
+from torch import nn
+
+from mjcrowd.config import CONTROL_DT, HISTORY_LEN, V_PREF
+from mjcrowd.env.observation import VECTOR_SIZE
+
+LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn")
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkConfig:
+    """Sizes from the paper; ``variant`` switches the ablations."""
+
+    variant: str = "sh-sacgnn"
+    n_humans: int = 5
+    subgraph_layers: int = 3
+    subgraph_hidden: int = 64
+    attention_dim: int = 128
+    actor_hidden: tuple[int, ...] = (256, 256, 256)
+    critic_hidden: tuple[int, ...] = (256, 256, 256)
+    selection_hidden: tuple[int, ...] = (256, 256)
+    n_samples: int = 4  # m, actions scored by the selection network
+    action_bound: float = V_PREF * CONTROL_DT  # m, EnvConfig.max_step_length
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ValueError(f"unknown variant {self.variant!r}; choose one of {', '.join(VARIANTS)}")
+        if self.n_humans < 1:
+            raise ValueError(f"n_humans must be >= 1, got {self.n_humans}")
+        if self.n_samples < 1:
+            raise ValueError(f"n_samples must be >= 1, got {self.n_samples}")
+        if not self.action_bound > 0:
+            raise ValueError(f"action_bound must be positive, got {self.action_bound}")
+
+    @property
+    def history_len(self) -> int:
+        """SACGNN sees the current state only; the others the last HISTORY_LEN steps."""
+        return 1 if self.variant == "sacgnn" else HISTORY_LEN
+
+    @property
+    def uses_selection(self) -> bool:
+        return self.variant == "sh-sacgnn"
+
+    @property
+    def state_dim(self) -> int:
+        return self.attention_dim + 3  # robot node ⊕ [goal (2), v_pref (1)]
+
+
+def mlp(sizes: list[int], out_activation: bool = False) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2 or out_activation:
+            layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
+
+
+class SubgraphEncoder(nn.Module):
+    """Paper eqs. (4)-(7): per-vector MLP, max-pool over the history copied
+    back and concatenated, three times; then max-pool to one feature per agent."""
+
+    def __init__(self, n_layers: int = 3, hidden: int = 64) -> None:
+        super().__init__()
+        sizes = [VECTOR_SIZE] + [2 * hidden] * (n_layers - 1)
+        self.layers = nn.ModuleList(
+            nn.Sequential(nn.Linear(size, hidden), nn.LayerNorm(hidden), nn.ReLU()) for size in sizes
+        )
+        self.out_dim = 2 * hidden
+
+    def forward(self, vectors: torch.Tensor) -> torch.Tensor:
+        """(..., H, 7) → (..., 2·hidden)."""
+        x = vectors
+        for layer in self.layers:
+            a = layer(x)
+            pooled = a.amax(dim=-2, keepdim=True).expand_as(a)
+            x = torch.cat([a, pooled], dim=-1)
+        return x.amax(dim=-2)
+
+
+class SelfAttentionGNN(nn.Module):
+    """Paper eq. (8): H' = ReLU(softmax(Q Kᵀ / √d_k) V), one layer."""
+
+    def __init__(self, in_dim: int, dim: int = 128) -> None:
+        super().__init__()
+        # Q, K and V in one matrix product: the same maths, fewer kernel calls.
+        self.qkv = nn.Linear(in_dim, 3 * dim)
+        self.scale = 1.0 / math.sqrt(dim)
+
+    def forward(self, nodes: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, A, in) → node features (B, A, dim) and attention (B, A, A);
+        ``mask`` (B, A) bool: agents with False are attended by no one."""
+        q, k, v = self.qkv(nodes).chunk(3, dim=-1)
+        scores = q @ k.transpose(-1, -2) * self.scale
+        if mask is not None:
+            scores = scores.masked_fill(~mask[:, None, :], -math.inf)
+        attention = torch.softmax(scores, dim=-1)
+        return torch.relu(attention @ v), attention
+
+
+class StateEncoder(nn.Module):
+    """History vectors of all agents → the robot's state feature."""
+
+    def __init__(self, config: NetworkConfig) -> None:
+        super().__init__()
+        self.subgraph = SubgraphEncoder(config.subgraph_layers, config.subgraph_hidden)
+        self.gnn = SelfAttentionGNN(self.subgraph.out_dim, config.attention_dim)
+
+    def forward(self, agents: torch.Tensor, hidden: torch.Tensor,
+                mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """agents (B, 1+N, H, 7) with the robot first, hidden (B, 3) = [goal, v_pref],
+        ``mask`` (B, 1+N) bool or None (all present). Returns the state
+        feature (B, state_dim) and the robot's attention over all agents (B, 1+N)."""
+        nodes, attention = self.gnn(self.subgraph(agents), mask)
+        return torch.cat([nodes[:, 0], hidden], dim=-1), attention[:, 0]
+
+
+class Actor(nn.Module):
+    """Tanh-squashed Gaussian over the displacement, scaled to ±action_bound."""
+
+    def __init__(self, state_dim: int, hidden: tuple[int, ...], action_bound: float) -> None:
+        super().__init__()
+        self.body = mlp([state_dim, *hidden], out_activation=True)
+        self.mean = nn.Linear(hidden[-1], 2)
+        self.log_std = nn.Linear(hidden[-1], 2)
+        self.action_bound = action_bound
+
+    def distribution(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = self.body(state)
+        log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        return self.mean(h), log_std
+
+    def sample(self, state: torch.Tensor, n: int | None = None, generator: torch.Generator | None = None):
+        """Reparameterised actions and their log-probabilities.
+        With ``n``, draws n actions per state: shapes (B, n, 2) and (B, n)."""
+        mean, log_std = self.distribution(state)
+        if n is not None:
+            mean, log_std = mean.unsqueeze(1).expand(-1, n, -1), log_std.unsqueeze(1).expand(-1, n, -1)
+        std = log_std.exp()
+        noise = torch.randn(mean.shape, generator=generator, dtype=mean.dtype, device=mean.device)
+        pre_tanh = mean + std * noise
+        squashed = torch.tanh(pre_tanh)
+        log_prob = (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+        # Change of variables for tanh and the constant scale.
+        log_prob = log_prob - (torch.log(1 - squashed.pow(2) + 1e-6) + math.log(self.action_bound)).sum(-1)
+        return squashed * self.action_bound, log_prob
+
+    def mean_action(self, state: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self.distribution(state)[0]) * self.action_bound
+
+
+class QNetwork(nn.Module):
+    def __init__(self, state_dim: int, hidden: tuple[int, ...]) -> None:
+        super().__init__()
+        self.net = mlp([state_dim + 2, *hidden, 1])
+
+    def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        if action.dim() == state.dim() + 1:  # several actions per state
+            state = state.unsqueeze(-2).expand(*action.shape[:-1], state.shape[-1])
+        return self.net(torch.cat([state, action], dim=-1)).squeeze(-1)
+
+
+class TwinCritic(nn.Module):
+    def __init__(self, state_dim: int, hidden: tuple[int, ...]) -> None:
+        super().__init__()
+        self.q1 = QNetwork(state_dim, hidden)
+        self.q2 = QNetwork(state_dim, hidden)
+
+    def forward(self, state, action):
+        return self.q1(state, action), self.q2(state, action)
+
+
+class SacgnnModel(nn.Module):
+    """All trainable parts of one agent; the target copies live in training."""
+
+    def __init__(self, config: NetworkConfig) -> None:
+        super().__init__()
+        self.config = config
+        self.encoder = StateEncoder(config)
+        self.actor = Actor(config.state_dim, config.actor_hidden, config.action_bound)
+        self.critic = TwinCritic(config.state_dim, config.critic_hidden)
+        self.selection = QNetwork(config.state_dim, config.selection_hidden) if config.uses_selection else None
+
+    @torch.no_grad()
+    def decide(self, agents, hidden, deterministic: bool = False, generator=None,
+               mask=None) -> dict[str, torch.Tensor]:
+        """Actions for a batch of states. SH-SACGNN samples m actions and keeps
+        the one the selection network scores highest; the ablations sample
+        one action (or take the mean with ``deterministic``). ``mask`` (B, 1+N)
+        bool: the agents present (None: all)."""
+        state, attention = self.encoder(agents, hidden, mask)
+        out = {"attention": attention}
+        if deterministic:
+            out["action"] = self.actor.mean_action(state)
+            return out
+        if self.selection is None:
+            out["action"] = self.actor.sample(state, generator=generator)[0]
+            return out
+        samples, _ = self.actor.sample(state, self.config.n_samples, generator=generator)
+        scores = self.selection(state, samples)
+        best = scores.argmax(dim=-1)
+        out["action"] = samples[torch.arange(len(samples)), best]
+        out["samples"], out["scores"] = samples, scores
+        return out
+
+
+# ---------------------------------------------------------------------------
+# Training-only fast path. Same maths as the forwards above, different
+# arithmetic (summation order), so it is NOT used by ``decide()`` or anything
+# that evaluates a checkpoint: only ``training/sac/agent.py``'s update calls it.
+# Masks as ``StateEncoder.forward``: a masked agent gets no attention.
+# ---------------------------------------------------------------------------
+
+def _subgraph_pooled_fast(subgraph: SubgraphEncoder, vectors: torch.Tensor) -> torch.Tensor:
+    """SubgraphEncoder.forward without the materialised concat; returns p with
+    forward(vectors) == cat([p, p], -1).
+
+    Layer i > 0 reads cat([a, expand(pooled)]): its Linear is
+    a·W_aᵀ + (pooled·W_pᵀ + b), the second term computed once per agent and
+    broadcast over the history. The final max-pool over cat([a, expand(pooled)])
+    is cat([pooled, pooled])."""
+    a = pooled = None
+    for i, layer in enumerate(subgraph.layers):
+        linear, norm = layer[0], layer[1]
+        if i == 0:
+            y = linear(vectors)
+        else:
+            h = a.shape[-1]
+            w = linear.weight
+            # In place where autograd allows it (neither the product's nor the
+            # layer norm's backward reads its output): fewer 2 MB allocations.
+            y = torch.matmul(a, w[:, :h].t()).add_(nn.functional.linear(pooled, w[:, h:], linear.bias))
+        a = torch.relu_(nn.functional.layer_norm(y, norm.normalized_shape, norm.weight, norm.bias, norm.eps))
+        pooled = a.amax(dim=-2, keepdim=True)
+    return pooled.squeeze(-2)
+
+
+def encode_fast(encoder: StateEncoder, agents: torch.Tensor, hidden: torch.Tensor,
+                mask: torch.Tensor | None = None) -> torch.Tensor:
+    """StateEncoder.forward(agents, hidden, mask)[0], training-only.
+    The GNN's input is cat([p, p]), so its Q/K/V product is p·(W_1 + W_2)ᵀ + b.
+    Only the robot's row of the attention output is needed (row 0)."""
+    p = _subgraph_pooled_fast(encoder.subgraph, agents)
+    gnn = encoder.gnn
+    d = p.shape[-1]
+    w, bias = gnn.qkv.weight, gnn.qkv.bias
+    w = w[:, :d] + w[:, d:]
+    dim = w.shape[0] // 3
+    q = nn.functional.linear(p[:, :1], w[:dim], bias[:dim])  # (B, 1, dim): the robot's query only
+    k = nn.functional.linear(p, w[dim:2 * dim], bias[dim:2 * dim])  # separate products: contiguous k and v
+    v = nn.functional.linear(p, w[2 * dim:], bias[2 * dim:])
+    scores = q @ k.transpose(-1, -2) * gnn.scale  # (B, 1, A): the robot's row of the attention
+    if mask is not None:
+        scores = scores.masked_fill(~mask[:, None, :], -math.inf)
+    robot = torch.relu(torch.softmax(scores, dim=-1) @ v)[:, 0]
+    return torch.cat([robot, hidden], dim=-1)

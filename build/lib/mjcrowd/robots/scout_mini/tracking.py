@@ -1,0 +1,376 @@
+"""PID tracking layer: next position point -> body twist (v, ω) -> wheel speeds.
+
+The policies output a position point every 0.25 s; a skid-steer base cannot
+jump there. Two loops, both run at ``TrackingConfig.control_rate_hz``:
+
+- ``PointTracker`` (outer): PID on the distance and heading error to the point
+  gives a twist command (v, ω) within speed and acceleration limits.
+- ``TwistTracker`` (inner): feedforward skid-steer mixing plus PI on the
+  measured (v, ω). Skid-steer turning slips (the base reaches only ≈ 40 % of
+  the no-slip turn rate), so open-loop mixing alone turns far too slowly.
+
+Pure numpy/math on purpose: no MuJoCo here, so every rule is unit-testable.
+Wheel order everywhere: front left, front right, rear left, rear right.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+from mjcrowd.geometry import wrap_angle
+from mjcrowd.robots.scout_mini import constants as scout
+
+MIN_CONTROL_RATE_HZ = 50.0  # below this the (v, ω) loop cannot hold the slip
+
+
+def _check(condition: bool, message: str) -> None:
+    if not condition:
+        raise ValueError(message)
+
+
+def _check_finite(name: str, value: float, *, positive: bool = False) -> None:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
+    if positive:
+        ok = ok and value > 0
+    kind = "positive" if positive else "non-negative"
+    _check(ok, f"{name} must be a {kind} finite number, got {value!r}")
+
+
+def _clip(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+def _slew(target: float, previous: float, max_step: float) -> float:
+    """Move from previous towards target by at most max_step."""
+    return previous + _clip(target - previous, max_step)
+
+
+@dataclasses.dataclass(frozen=True)
+class PidGains:
+    """One PID loop. The integral term's contribution is clamped to ±integral_limit."""
+
+    kp: float
+    ki: float = 0.0
+    kd: float = 0.0
+    integral_limit: float = 1.0
+
+    def validate(self, name: str) -> None:
+        _check_finite(f"{name}.kp", self.kp, positive=True)
+        _check_finite(f"{name}.ki", self.ki)
+        _check_finite(f"{name}.kd", self.kd)
+        _check_finite(f"{name}.integral_limit", self.integral_limit)
+
+
+@dataclasses.dataclass(frozen=True)
+class SkidSteer:
+    """What the mixer needs to know about the base."""
+
+    wheel_radius: float = scout.WHEEL_RADIUS
+    effective_track: float = scout.EFFECTIVE_TRACK
+    wheel_speed_max: float = scout.WHEEL_SPEED_MAX
+
+    def __post_init__(self) -> None:
+        _check_finite("wheel_radius", self.wheel_radius, positive=True)
+        _check_finite("effective_track", self.effective_track, positive=True)
+        _check_finite("wheel_speed_max", self.wheel_speed_max, positive=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrackingConfig:
+    """Gains and limits of the tracking layer (SI units, radians).
+
+    Limits default to AgileX's Gazebo controller for the SCOUT MINI, except
+    v_max: the benchmark keeps CrowdNav's v_pref of 1 m/s (robot_v_max = 2).
+    A point behind the robot is reached by reversing (allow_reverse): no
+    half-turn on the spot, and a skid-steer base drives equally well both
+    ways. With allow_reverse=False the robot turns in place first.
+    """
+
+    # Outer loops: no integral by default; the inner loop already removes the
+    # steady-state error, and an integrator on a point target overshoots it.
+    distance: PidGains = PidGains(kp=4.0, kd=0.1)
+    heading: PidGains = PidGains(kp=8.0, kd=0.1)
+    # Forward speed is scaled by cos(heading error) ** heading_gate_power.
+    heading_gate_power: float = 4.0
+    v_max: float = 1.0
+    robot_v_max: float = scout.V_MAX
+    omega_max: float = scout.OMEGA_MAX
+    accel_max: float = scout.ACCEL_MAX
+    angular_accel_max: float = scout.ANGULAR_ACCEL_MAX
+    # 100 Hz: 25 ticks per 0.25 s env step, 5 physics steps of 2 ms per tick
+    # (50 Hz would need 12.5 ticks per env step).
+    control_rate_hz: float = 100.0
+    # Inside goal_tolerance the tracker commands a stop.
+    goal_tolerance: float = 0.01
+    # Closer than heading_radius the bearing to the point swings wildly, so
+    # heading control holds still and only the along-track distance is closed.
+    heading_radius: float = 0.1
+    allow_reverse: bool = True
+    # Track the step's straight line to the point instead of stopping on it:
+    # the reference slides from the step's start position to the point over
+    # Δt, and its speed is fed forward. Without it the robot brakes to a halt
+    # at every point and cruises at about half of v_pref.
+    feedforward: bool = True
+    # Extra angle beyond ±90° before switching drive direction (no chatter
+    # for points abeam).
+    reverse_hysteresis: float = 0.2
+    # Inner (v, ω) loop: feedforward + PI; integral limits in m/s and rad/s.
+    # Small v integral: the wheel servos hold v within 1 %, and a large one
+    # winds up while a fast turn holds the base back, then overshoots v_max.
+    twist_v: PidGains = PidGains(kp=0.5, ki=2.0, integral_limit=0.1)
+    twist_omega: PidGains = PidGains(kp=1.0, ki=8.0, integral_limit=1.0)
+
+    def __post_init__(self) -> None:
+        for name in ("distance", "heading", "twist_v", "twist_omega"):
+            gains = getattr(self, name)
+            _check(isinstance(gains, PidGains), f"{name} must be PidGains, got {gains!r}")
+            gains.validate(name)
+        _check_finite("heading_gate_power", self.heading_gate_power)
+        for name in ("v_max", "robot_v_max", "omega_max", "accel_max", "angular_accel_max"):
+            _check_finite(name, getattr(self, name), positive=True)
+        _check(
+            self.v_max <= self.robot_v_max,
+            f"v_max must not exceed robot_v_max ({self.robot_v_max}), got {self.v_max!r}",
+        )
+        _check_finite("control_rate_hz", self.control_rate_hz, positive=True)
+        _check(
+            self.control_rate_hz >= MIN_CONTROL_RATE_HZ,
+            f"control_rate_hz must be >= {MIN_CONTROL_RATE_HZ:g}, got {self.control_rate_hz!r}",
+        )
+        _check_finite("goal_tolerance", self.goal_tolerance)
+        _check_finite("heading_radius", self.heading_radius)
+        _check(
+            self.heading_radius >= self.goal_tolerance,
+            f"heading_radius must be >= goal_tolerance, got {self.heading_radius!r}",
+        )
+        _check(isinstance(self.allow_reverse, bool), "allow_reverse must be a bool")
+        _check(isinstance(self.feedforward, bool), "feedforward must be a bool")
+        _check_finite("reverse_hysteresis", self.reverse_hysteresis)
+        _check(self.reverse_hysteresis < math.pi / 2, "reverse_hysteresis must be < π/2")
+
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.control_rate_hz
+
+
+class PointTracker:
+    """Outer loop: drive to a target point; outputs the twist command (v, ω).
+
+    Distance error = the along-track projection d·cos(heading error), so the
+    robot slows while misaligned and turns in place for a point abeam. Both
+    derivative terms act on the measured twist (not the error), so a new
+    target every 0.25 s gives no derivative kick.
+    """
+
+    def __init__(self, config: TrackingConfig = TrackingConfig()) -> None:
+        self.config = config
+        self.reset()
+
+    def reset(self, command: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Forget the loop's state. ``command`` is the (v, ω) the base is
+        already driving at (the acceleration limits start from it); at rest by
+        default."""
+        self._command = (float(command[0]), float(command[1]))
+        self._distance_integral = 0.0
+        self._heading_integral = 0.0
+        self._direction = 0  # +1 forward, -1 reverse, 0 not chosen yet
+
+    @property
+    def last_command(self) -> tuple[float, float]:
+        """The (v, ω) returned by the latest call of command()."""
+        return self._command
+
+    @property
+    def direction(self) -> int:
+        """+1 driving forward, -1 reversing, 0 before the first command."""
+        return self._direction
+
+    def command(
+        self,
+        pose: Sequence[float],
+        twist: Sequence[float],
+        target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
+    ) -> tuple[float, float]:
+        """(v, ω) command for the robot at pose (x, y, yaw) moving at twist (v, ω).
+
+        Point mode (no ``reference``): PID on the distance to ``target``,
+        braking to stop on it. Trajectory mode: ``reference`` is where the
+        robot should be now on its way to ``target``, and
+        ``speed_feedforward`` that way's speed; the distance PID closes the
+        along-track error to the reference on top of the feedforward.
+        """
+        cfg = self.config
+        x, y, yaw = pose
+        v_measured, omega_measured = twist
+        dx, dy = target[0] - x, target[1] - y
+        distance = math.hypot(dx, dy)
+        if distance <= cfg.goal_tolerance and reference is None:
+            self._distance_integral = self._heading_integral = 0.0
+            return self._limit(0.0, 0.0)
+
+        heading_error = wrap_angle(math.atan2(dy, dx) - yaw)
+        direction = self._choose_direction(heading_error)
+        if direction < 0:  # steer the rear towards the point
+            heading_error = wrap_angle(heading_error + math.pi)
+        if reference is None:
+            along_track = distance * math.cos(heading_error)
+            speed = _clip(self._distance_pid(along_track, direction * v_measured), cfg.v_max)
+            # The fastest speed from which the robot can still stop at the point.
+            speed = min(speed, math.sqrt(2.0 * cfg.accel_max * max(along_track, 0.0)))
+        else:
+            # Along-track error to the moving reference (negative: ahead of it).
+            lag = direction * ((reference[0] - x) * math.cos(yaw) + (reference[1] - y) * math.sin(yaw))
+            # The derivative term would brake the feedforward: damp only the
+            # speed difference from it.
+            v_relative = direction * v_measured - speed_feedforward
+            speed = _clip(speed_feedforward + self._distance_pid(lag, v_relative), cfg.v_max)
+        # Slow down while misaligned, so a point to the side is reached by
+        # turning first rather than by a wide arc through the crowd.
+        speed *= max(math.cos(heading_error), 0.0) ** cfg.heading_gate_power
+        if distance < cfg.heading_radius:
+            omega = 0.0
+        else:
+            omega = self._heading_pid(heading_error, omega_measured)
+        return self._limit(direction * speed, omega)
+
+    def _choose_direction(self, heading_error: float) -> int:
+        if not self.config.allow_reverse:
+            self._direction = 1
+            return 1
+        behind = abs(heading_error) > math.pi / 2
+        if self._direction == 0:
+            self._direction = -1 if behind else 1
+        else:
+            # Hysteresis: only switch once clearly on the other side.
+            margin = self.config.reverse_hysteresis
+            forward_error = heading_error if self._direction > 0 else wrap_angle(heading_error + math.pi)
+            if abs(forward_error) > math.pi / 2 + margin:
+                self._direction = -self._direction
+        return self._direction
+
+    def _distance_pid(self, error: float, speed_measured: float) -> float:
+        gains, cfg = self.config.distance, self.config
+        if not self.config.allow_reverse:
+            error = max(error, 0.0)
+        raw = gains.kp * error + self._distance_integral - gains.kd * speed_measured
+        if abs(raw) < cfg.v_max:  # anti-windup: integrate only while unsaturated
+            self._distance_integral = _clip(
+                self._distance_integral + gains.ki * error * cfg.dt, gains.integral_limit
+            )
+        return raw
+
+    def _heading_pid(self, error: float, omega_measured: float) -> float:
+        gains, cfg = self.config.heading, self.config
+        raw = gains.kp * error + self._heading_integral - gains.kd * omega_measured
+        if abs(raw) < cfg.omega_max:
+            self._heading_integral = _clip(
+                self._heading_integral + gains.ki * error * cfg.dt, gains.integral_limit
+            )
+        return raw
+
+    def _limit(self, v: float, omega: float) -> tuple[float, float]:
+        """Clip to the speed limits, then to the acceleration limits."""
+        cfg = self.config
+        v_previous, omega_previous = self._command
+        v = _slew(_clip(v, cfg.v_max), v_previous, cfg.accel_max * cfg.dt)
+        omega = _slew(_clip(omega, cfg.omega_max), omega_previous, cfg.angular_accel_max * cfg.dt)
+        self._command = (v, omega)
+        return self._command
+
+
+def skid_steer_wheel_speeds(v: float, omega: float, drive: SkidSteer = SkidSteer()) -> np.ndarray:
+    """Twist (v, ω) -> wheel speeds (rad/s), front left, front right, rear left, rear right.
+
+    Uses the effective track, not the geometric one, because the wheels slip
+    sideways when turning. When a wheel would exceed its speed limit, forward
+    speed gives way first: a late turn changes the path, a slower robot only
+    arrives later.
+    """
+    rim_speed_max = drive.wheel_speed_max * drive.wheel_radius
+    turn = _clip(0.5 * drive.effective_track * omega, rim_speed_max)
+    v = _clip(v, rim_speed_max - abs(turn))
+    left = (v - turn) / drive.wheel_radius
+    right = (v + turn) / drive.wheel_radius
+    return np.array([left, right, left, right])
+
+
+class TwistTracker:
+    """Inner loop: track a twist command using the measured twist.
+
+    Reference = command + PI(command − measured), then mixed to wheel speeds.
+    The feedforward alone gets close; the integral removes the remaining
+    turn-rate loss, which varies with speed and turn rate.
+    """
+
+    def __init__(self, config: TrackingConfig = TrackingConfig(), drive: SkidSteer = SkidSteer()) -> None:
+        self.config = config
+        self.drive = drive
+        self.reset()
+
+    def reset(self) -> None:
+        self._v_integral = 0.0
+        self._omega_integral = 0.0
+
+    def wheel_speeds(self, command: Sequence[float], twist: Sequence[float]) -> np.ndarray:
+        cfg = self.config
+        v_error = command[0] - twist[0]
+        omega_error = command[1] - twist[1]
+        v_ref = command[0] + cfg.twist_v.kp * v_error + self._v_integral
+        omega_ref = command[1] + cfg.twist_omega.kp * omega_error + self._omega_integral
+        wheels = skid_steer_wheel_speeds(v_ref, omega_ref, self.drive)
+        # Anti-windup: hold the integrals while a wheel sits at its limit.
+        # (Left and right pairs are equal: two Python abs calls are cheaper
+        # than numpy on a 4-vector, and this runs 100 times per second per env.)
+        if max(abs(wheels[0]), abs(wheels[1])) < self.drive.wheel_speed_max * (1.0 - 1e-9):
+            self._v_integral = _clip(
+                self._v_integral + cfg.twist_v.ki * v_error * cfg.dt, cfg.twist_v.integral_limit
+            )
+            self._omega_integral = _clip(
+                self._omega_integral + cfg.twist_omega.ki * omega_error * cfg.dt,
+                cfg.twist_omega.integral_limit,
+            )
+        return wheels
+
+
+class TrackingController:
+    """Both loops together: target point -> wheel speed targets, once per control tick."""
+
+    def __init__(self, config: TrackingConfig = TrackingConfig(), drive: SkidSteer = SkidSteer()) -> None:
+        self.config = config
+        self.point = PointTracker(config)
+        self.twist = TwistTracker(config, drive)
+
+    def reset(self) -> None:
+        self.point.reset()
+        self.twist.reset()
+
+    def wheel_speeds(
+        self,
+        pose: Sequence[float],
+        twist: Sequence[float],
+        target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
+    ) -> np.ndarray:
+        command = self.point.command(pose, twist, target, reference, speed_feedforward)
+        return self.twist.wheel_speeds(command, twist)
+
+    def actuator_targets(
+        self,
+        pose: Sequence[float],
+        twist: Sequence[float],
+        target: Sequence[float],
+        reference: Sequence[float] | None = None,
+        speed_feedforward: float = 0.0,
+    ) -> np.ndarray:
+        """The DriveController protocol (``mjcrowd.robots.base``): the wheel
+        speeds are the actuator targets. Through ``self.wheel_speeds``, so a
+        probe set on the instance (tests, benchmarks) sees every call."""
+        return self.wheel_speeds(pose, twist, target, reference, speed_feedforward)

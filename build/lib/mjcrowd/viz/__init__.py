@@ -1,0 +1,1 @@
+"""Pictures of episodes: off-screen MuJoCo video, trajectory and attention figures."""

@@ -1,0 +1,67 @@
+"""The kinematic world of CrowdNav and the paper: the robot jumps to the point.
+
+Robot velocity V = ΔP / Δt; humans move with their commanded velocity. The
+robot–human check is continuous over the step, as CrowdNav's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjcrowd.scenarios import Scenario
+from mjcrowd.geometry import closest_approach
+from mjcrowd.worlds.base import StepReport, World, WorldState
+
+
+class HolonomicWorld(World):
+    def __init__(self, config) -> None:
+        self.dt = config.dt
+        self._robot_radius = config.robot_body_radius
+        self._human_radius = config.human.radius
+        self._state: WorldState | None = None
+
+    def reset(self, scenario: Scenario) -> WorldState:
+        n = scenario.n_humans
+        self._human_radii = np.full(n, self._human_radius)
+        self._state = WorldState(
+            time=0.0,
+            robot_position=scenario.robot_start.copy(),
+            robot_velocity=np.zeros(2),
+            robot_heading=float(scenario.robot_heading),
+            robot_radius=self._robot_radius,
+            human_positions=scenario.human_starts.copy(),
+            human_velocities=np.zeros((n, 2)),
+            human_radii=self._human_radii,
+        )
+        return self._state
+
+    def step(self, next_point: np.ndarray, human_velocities: np.ndarray) -> StepReport:
+        s = self._state
+        if s is None:
+            raise RuntimeError("HolonomicWorld.step called before reset")
+        robot_velocity = (next_point - s.robot_position) / self.dt
+        human_positions = s.human_positions + human_velocities * self.dt
+        centre = closest_approach(
+            s.human_positions - s.robot_position, human_positions - next_point
+        )
+        vx, vy = robot_velocity.tolist()
+        heading = math.atan2(vy, vx) if (vx or vy) else s.robot_heading
+        self._state = WorldState(
+            time=s.time + self.dt,
+            robot_position=np.asarray(next_point, dtype=float),
+            robot_velocity=robot_velocity,
+            robot_heading=heading,
+            robot_radius=s.robot_radius,
+            human_positions=human_positions,
+            human_velocities=np.asarray(human_velocities, dtype=float),
+            human_radii=s.human_radii,
+        )
+        return StepReport(min_gap=centre - s.robot_radius - s.human_radii)
+
+    @property
+    def state(self) -> WorldState:
+        if self._state is None:
+            raise RuntimeError("world has not been reset")
+        return self._state

@@ -1,0 +1,200 @@
+"""The unicycle world: the robot's tracking layer on an ideal, no-slip base.
+
+The rung between the holonomic and the MuJoCo world. The robot runs the same
+outer tracking loop as in MuJoCo (the robot's ``RobotSpec.point_tracker``,
+same gains and limits, same trajectory-mode references from ``robots.reference``) at
+``TrackingConfig.control_rate_hz``, but its (v, ω) command is applied to an
+ideal unicycle: no mass, no slip, no contacts; the commanded twist is the
+twist. So it separates "the base must turn and accelerate" from "the base has
+mass, slips and is pushed". The inner (v, ω) loop and the wheel mixing have
+nothing to do here: with the measured twist equal to the command they are the
+identity (with the default limits, 1 m/s and 2 rad/s, no wheel reaches its
+speed limit, so the mixer never trades speed for turn rate).
+
+Integration: exact arcs. The twist is held over each tick (zero-order hold),
+so the pose after a tick is the arc of constant (v, ω): chord v·h·sinc(ω·h/2)
+along the mid-tick heading. No integration error, no lateral drift, for two
+extra trigonometric calls per tick (Euler would move along the tick's start
+heading, a small sideways slip per tick that the ideal base does not have).
+
+Humans move as in the holonomic world: constant velocity over the step, so
+their end positions are bit-identical to it for the same velocities.
+
+State as in the MuJoCo world: ``robot_velocity`` is the instantaneous
+world-frame velocity at the end of the step, v·(cos θ, sin θ) (MuJoCo reads its
+free joint's velocity), ``robot_heading`` the unicycle's heading in [-π, π).
+
+Collisions: ``StepReport.min_gap[i]`` is the smallest robot–human disc gap over
+the step, with the relative motion taken as straight between consecutive
+ticks (every 10 ms; the chord of an arc is within v·ω·h²/8 ≈ 0.03 mm of it), so
+a step driven straight at constant speed gives the holonomic world's
+continuous check. ``contact`` is always False.
+
+``last_step_trace`` holds the per-tick poses and twists of the latest step.
+
+Actuation delay (``EnvConfig.actuation_delay``, ``mjcrowd.worlds.delay``): the
+step's next point reaches the tracker ``delay_ticks`` ticks into the step and
+the previous point's line runs until then; on this ideal base the trajectory
+is the undelayed one shifted by exactly that many ticks. ``last_step_targets``
+gives the point tracked at each tick.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjcrowd.geometry import closest_approach, wrap_angle
+from mjcrowd.robots.reference import line_references, ticks_per_step
+from mjcrowd.scenarios import Scenario
+from mjcrowd.worlds.base import StepReport, World, WorldState
+from mjcrowd.worlds.delay import actuation_delay_ticks, tracked_points
+
+
+def _bounded(angle: float) -> float:
+    """The angle in [-π, π); an angle already there is returned untouched
+    (wrap_angle's arithmetic would round it)."""
+    return angle if -math.pi <= angle < math.pi else wrap_angle(angle)
+
+
+class UnicycleWorld(World):
+    """Unicycle world for an ``mjcrowd.config.EnvConfig``.
+
+    Attributes: ``tracker`` (the ``PointTracker``), ``tick_dt`` (s, one control
+    tick), ``control_ticks`` (ticks per control step).
+    """
+
+    def __init__(self, config) -> None:
+        self.config = config
+        self.dt = float(config.dt)
+        tracking = config.tracking
+        self.tick_dt = float(tracking.dt)
+        self.control_ticks = ticks_per_step(self.dt, tracking)
+        self.tracker = config.robot_spec.point_tracker(tracking)
+        self._feedforward = tracking.feedforward
+        self._robot_radius = float(config.robot_body_radius)
+        self._human_radius = float(config.human.radius)
+        # Fraction of the step done after each tick; exactly 1.0 at the end.
+        self._fractions = np.arange(self.control_ticks + 1) / self.control_ticks
+        self._trace: np.ndarray | None = None
+        self._state: WorldState | None = None
+        # Ladder +delay: whole ticks, and the previous point's segment still to run.
+        self.delay_ticks = actuation_delay_ticks(config.actuation_delay, self.tick_dt, self.control_ticks)
+        self._carried: tuple | None = None
+        self._target = self._previous_target = None
+
+    def reset(self, scenario: Scenario) -> WorldState:
+        n = scenario.n_humans
+        self._human_radii = np.full(n, self._human_radius)
+        self._reach = self._robot_radius + self._human_radii
+        start = scenario.robot_start
+        self._pose = (float(start[0]), float(start[1]), _bounded(float(scenario.robot_heading)))
+        self._twist = (0.0, 0.0)
+        self.tracker.reset()
+        self._steps = 0
+        self._trace = None
+        self._carried = None
+        self._target = self._previous_target = None
+        self._state = self._make_state(np.zeros((n, 2)), scenario.human_starts.copy())
+        return self._state
+
+    def step(self, next_point: np.ndarray, human_velocities: np.ndarray) -> StepReport:
+        s = self._state
+        if s is None:
+            raise RuntimeError("UnicycleWorld.step called before reset")
+        target = (float(next_point[0]), float(next_point[1]))
+        if not (math.isfinite(target[0]) and math.isfinite(target[1])):
+            raise ValueError(f"next_point must be finite, got {target}")
+        human_velocities = np.array(human_velocities, dtype=float)
+        if human_velocities.shape != s.human_positions.shape:
+            raise ValueError(
+                f"human_velocities must have shape {s.human_positions.shape}, got {human_velocities.shape}"
+            )
+
+        x, y, theta = self._pose
+        v, omega = self._twist
+        ticks, delay = self.control_ticks, self.delay_ticks
+        # The point's line starts where the robot is when the point reaches
+        # the tracking layer: at tick 0 without delay, at tick k with an
+        # actuation delay of k ticks, the previous point's segment running
+        # until then (mjcrowd.worlds.delay; None before the first: hold still).
+        segment = self._carried
+        command, h = self.tracker.command, self.tick_dt
+        cos, sin = math.cos, math.sin
+        rows = [(x, y, theta, v, omega)]  # row k: pose after tick k, twist during it
+        for tick in range(1, ticks + 1):
+            if tick == delay + 1:  # the new point arrives
+                references, speed = line_references((x, y), target, ticks, self.dt, self._feedforward)
+                segment = (target, references, speed, delay)
+            if segment is None:  # no command yet: the base stands
+                rows.append((x, y, theta, v, omega))
+                continue
+            tracked, references, speed, offset = segment
+            # The ideal base: the commanded twist is the measured twist.
+            v, omega = command((x, y, theta), (v, omega), tracked, references[tick - offset - 1], speed)
+            half = 0.5 * omega * h
+            chord = v * h * (sin(half) / half if half else 1.0)
+            x += chord * cos(theta + half)
+            y += chord * sin(theta + half)
+            theta += omega * h
+            rows.append((x, y, theta, v, omega))
+        theta = _bounded(theta)
+        self._pose, self._twist = (x, y, theta), (v, omega)
+        if delay:  # the rest of this point's line runs in the next step's first ticks
+            self._carried = (target, references, speed, delay - ticks)
+        self._previous_target, self._target = self._target, target
+        self._trace = trace = np.array(rows)
+
+        # Humans at every tick: the holonomic world's constant-velocity step,
+        # sampled; the last row is its end position bit for bit.
+        human_step = human_velocities * self.dt
+        humans = s.human_positions + self._fractions[:, None, None] * human_step  # (ticks + 1, N, 2)
+        relative = humans - trace[:, None, :2]
+        n = len(human_velocities)
+        centre = closest_approach(relative[:-1].reshape(-1, 2), relative[1:].reshape(-1, 2))
+        min_centre = centre.reshape(self.control_ticks, n).min(axis=0)
+
+        self._steps += 1
+        self._state = self._make_state(human_velocities, s.human_positions + human_step)
+        return StepReport(min_gap=min_centre - self._reach)
+
+    @property
+    def state(self) -> WorldState:
+        if self._state is None:
+            raise RuntimeError("world has not been reset")
+        return self._state
+
+    @property
+    def last_step_trace(self) -> np.ndarray:
+        """Per-tick log of the latest step, shape (ticks + 1, 5): columns x, y,
+        θ (unwrapped within the step), v, ω. Row 0 is the start of the step
+        with the twist carried in; row k the pose after tick k and the twist
+        held during tick k. Empty (0, 5) before the first step since reset."""
+        if self._trace is None:
+            return np.zeros((0, 5))
+        return self._trace.copy()
+
+    @property
+    def last_step_targets(self) -> np.ndarray:
+        """The point tracked at each tick of the latest step, shape (ticks, 2)
+        (row j-1 = tick j): with an actuation delay of k ticks the first k
+        rows are the previous step's point (NaN before the episode's first
+        point). Empty (0, 2) before the first step since reset."""
+        if self._trace is None:
+            return np.zeros((0, 2))
+        return tracked_points(self.control_ticks, self.delay_ticks, self._previous_target, self._target)
+
+    def _make_state(self, human_velocities: np.ndarray, human_positions: np.ndarray) -> WorldState:
+        x, y, theta = self._pose
+        v = self._twist[0]
+        return WorldState(
+            time=self._steps * self.dt,
+            robot_position=np.array([x, y]),
+            robot_velocity=np.array([v * math.cos(theta), v * math.sin(theta)]),
+            robot_heading=theta,
+            robot_radius=self._robot_radius,
+            human_positions=human_positions,
+            human_velocities=human_velocities,
+            human_radii=self._human_radii,
+        )

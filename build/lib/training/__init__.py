@@ -1,0 +1,1 @@
+"""Training of the SACGNN family: imitation warm start, then SAC."""
