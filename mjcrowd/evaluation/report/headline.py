@@ -77,4 +77,5 @@ def headline_table(gap_runs: list[dict], eval_runs: list[dict], ladder_runs: lis
     rows = [[label, *(format_rate(*cells[(label, *column)]) if (label, *column) in cells else "–"
                       for column in columns)] for label in labels]
     return Table("Each policy at its deploy rule", headers, rows,
-                 "Success with its Wilson 95 % interval; – where the policy was not run there.")
+                 "Success with its Wilson 95 % interval; – where the policy was not run there. A world a gap run "
+                 "played is taken from it, not from a ladder's rung of that name (whose robot radius may differ).")
