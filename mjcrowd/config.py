@@ -53,7 +53,11 @@ class AgentConfig:
         _positive("v_pref", self.v_pref)
 
 
-SCENARIOS = ("circle_crossing", "square_crossing")
+# CrowdNav's generators (mjcrowd.scenarios), case for case as CrowdNav draws them.
+CROWDNAV_SCENARIOS = ("circle_crossing", "square_crossing")
+# The shipped scenario families: mjcrowd/scenes/<name>.toml (mjcrowd.scenes).
+SCENE_FAMILIES = ("corridor", "doorway", "intersection", "parallel", "groups")
+SCENARIOS = CROWDNAV_SCENARIOS + SCENE_FAMILIES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,9 +70,12 @@ class ScenarioConfig:
     square_width: float = 10.0
     # Draws allowed per human before the scenario is declared impossible.
     max_draws_per_human: int = 10_000
+    # A user's scenario file (TOML, mjcrowd.scenes); when set it replaces ``name``.
+    scenario_file: str = ""
 
     def __post_init__(self) -> None:
         _choice("scenario", self.name, SCENARIOS)
+        _require(isinstance(self.scenario_file, str), f"scenario_file must be a path string, got {self.scenario_file!r}")
         _require(
             isinstance(self.n_humans, int) and self.n_humans >= 1,
             f"n_humans must be an integer >= 1, got {self.n_humans!r}",
@@ -76,6 +83,16 @@ class ScenarioConfig:
         _positive("circle_radius", self.circle_radius)
         _positive("square_width", self.square_width)
         _require(self.max_draws_per_human >= 1, "max_draws_per_human must be >= 1")
+
+    @property
+    def is_family(self) -> bool:
+        """Drawn from a scenario file (a shipped family or the user's), not by CrowdNav's generators."""
+        return bool(self.scenario_file) or self.name not in CROWDNAV_SCENARIOS
+
+    @property
+    def family_source(self) -> str:
+        """What ``mjcrowd.scenes.load_family`` reads: the user's file, else the shipped family's name."""
+        return self.scenario_file or self.name
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,6 +241,9 @@ class EnvConfig:
 
     n_humans: int = 5
     scenario: str = "circle_crossing"
+    # A scenario file (TOML; docs/scenarios.md): a user's family of cases with
+    # walls and regions; when set it replaces ``scenario``. "" = none.
+    scenario_file: str = ""
     world: str = "holonomic"
     # The robot (mjcrowd.robots.ROBOTS): a built-in name, "package.module:attr"
     # or an entry point of mjcrowd.robots, giving a RobotSpec.
@@ -323,8 +343,23 @@ class EnvConfig:
         _non_negative("observation_delay", self.observation_delay)
         self._check_bounds()
         whole_periods(self.observation_delay, self.scan_period, "observation_delay")
-        # Builds (and so validates) the scenario part now, not at first reset.
-        self.scenario_config()
+        # Builds (and so validates) the scenario part now, not at first reset;
+        # a family's file is read and checked here too.
+        scenario = self.scenario_config()
+        if scenario.is_family:
+            from mjcrowd.scenes import load_family  # reads files: only for families
+
+            load_family(scenario.family_source).check_crowd(self.n_humans)
+
+    @property
+    def obstacle_slots(self) -> int:
+        """Rows of the observation's ``obstacles``: the family's capsules (0 for CrowdNav's)."""
+        scenario = self.scenario_config()
+        if not scenario.is_family:
+            return 0
+        from mjcrowd.scenes import load_family
+
+        return load_family(scenario.family_source).obstacle_slots
 
     def _check_world(self) -> None:
         if self.world in WORLDS:
@@ -350,6 +385,7 @@ class EnvConfig:
             n_humans=self.n_humans,
             circle_radius=self.circle_radius,
             square_width=self.square_width,
+            scenario_file=self.scenario_file,
         )
 
     @property

@@ -15,7 +15,8 @@ import threading
 
 import numpy as np
 
-from mjcrowd.config import DISCOMFORT_DIST, OBSERVATION_BOUND, AgentConfig, ScenarioConfig
+from mjcrowd.config import CROWDNAV_SCENARIOS, DISCOMFORT_DIST, OBSERVATION_BOUND, AgentConfig, ScenarioConfig
+from mjcrowd.obstacles import ObstacleMap, obstacle_map
 
 
 @dataclasses.dataclass(frozen=True)
@@ -28,6 +29,14 @@ class Scenario:
     robot_heading: float  # rad, CCW from +x
     human_starts: np.ndarray  # (N, 2)
     human_goals: np.ndarray  # (N, 2)
+    # Static obstacles (mjcrowd.obstacles: Segment, Polygon, Circle); none in
+    # CrowdNav's families.
+    obstacles: tuple = ()
+    # Scenario families (mjcrowd.scenes): a point each human walks to before
+    # its goal (a door, a crossing; NaN rows: none), and a factor on each
+    # human's preferred velocity (slower walkers to overtake). None: neither.
+    human_waypoints: np.ndarray | None = None  # (N, 2)
+    human_speed_scale: np.ndarray | None = None  # (N,)
 
     def __post_init__(self) -> None:
         # A hand-made case fails here, naming the field, rather than as a NaN
@@ -53,6 +62,20 @@ class Scenario:
                 f"scenario.human_goals has shape {np.shape(self.human_goals)}, "
                 f"human_starts {np.shape(self.human_starts)}: one goal per human"
             )
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        ObstacleMap(self.obstacles)  # every obstacle is one of the shapes
+        n = len(self.human_starts)
+        if self.human_waypoints is not None and np.shape(self.human_waypoints) != (n, 2):
+            raise ValueError(f"scenario.human_waypoints must be an ({n}, 2) array, got {np.shape(self.human_waypoints)}")
+        if self.human_speed_scale is not None:
+            scale = np.asarray(self.human_speed_scale)
+            if scale.shape != (n,) or not (np.isfinite(scale).all() and (scale > 0).all()):
+                raise ValueError(f"scenario.human_speed_scale must be ({n},) positive factors, got {scale.tolist()}")
+
+    @property
+    def obstacle_map(self) -> ObstacleMap:
+        """The obstacles as capsules (``mjcrowd.obstacles.ObstacleMap``), cached per layout."""
+        return obstacle_map(self.obstacles)
 
     @property
     def n_humans(self) -> int:
@@ -60,14 +83,14 @@ class Scenario:
 
     @classmethod
     def from_positions(cls, robot_start, robot_goal, human_starts, human_goals=None,
-                       robot_heading: float = math.pi / 2, seed: int = 0) -> "Scenario":
+                       robot_heading: float = math.pi / 2, seed: int = 0, obstacles=()) -> "Scenario":
         """A hand-made case (``env.reset(options={"scenario": ...})``). Without
         ``human_goals`` every human's goal is its start: it stands still."""
         starts = np.asarray(human_starts, dtype=float).reshape(-1, 2)
         goals = starts.copy() if human_goals is None else np.asarray(human_goals, dtype=float).reshape(-1, 2)
         return cls(seed=seed, robot_start=np.asarray(robot_start, dtype=float),
                    robot_goal=np.asarray(robot_goal, dtype=float), robot_heading=robot_heading,
-                   human_starts=starts, human_goals=goals)
+                   human_starts=starts, human_goals=goals, obstacles=tuple(obstacles))
 
 
 class _Placed:
@@ -168,6 +191,10 @@ def make_scenario(
     """The case drawn from ``seed``; raises ValueError when the crowd cannot be placed."""
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if config.scenario_file or config.name not in CROWDNAV_SCENARIOS:
+        from mjcrowd.scenes import draw_case, load_family  # the families' files and their draws
+
+        return draw_case(load_family(config.family_source), int(seed), config.n_humans, robot, human)
     rng = _case_stream(int(seed))
     robot_start, robot_goal = _robot_start_goal(config)
     placed = _Placed(robot_start, robot_goal, robot.radius)

@@ -142,7 +142,9 @@ _ENV_CHOICES = {
 }
 _ENV_HELP = {
     "n_humans": "number of humans",
-    "scenario": "where agents start and where they go",
+    "scenario": "where agents start and where they go: CrowdNav's circle_crossing/square_crossing, or a shipped "
+                "family with walls (docs/scenarios.md)",
+    "scenario_file": "a scenario file (TOML, docs/scenarios.md) describing a family of cases; replaces --scenario",
     "world": "holonomic: CrowdNav's kinematic world; unicycle: the tracking layer on a kinematic unicycle; "
              "mujoco: the skid-steer robot in MuJoCo",
     "robot_visible": "humans see and avoid the robot",
