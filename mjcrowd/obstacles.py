@@ -131,7 +131,17 @@ class ObstacleMap:
             if not isinstance(obstacle, OBSTACLE_TYPES):
                 raise ValueError(f"an obstacle must be a Segment, Polygon or Circle, got {type(obstacle).__name__}")
             rows.extend(obstacle.capsules())
-        self.capsules = np.array(rows, dtype=float).reshape(-1, CAPSULE_SIZE)
+        self.__init_arrays(np.array(rows, dtype=float).reshape(-1, CAPSULE_SIZE))
+
+    @classmethod
+    def from_capsules(cls, capsules) -> "ObstacleMap":
+        """A map of capsule rows (K, 5), as the observation carries them."""
+        self = cls(())
+        self.__init_arrays(np.asarray(capsules, dtype=float).reshape(-1, CAPSULE_SIZE).copy())
+        return self
+
+    def __init_arrays(self, capsules: np.ndarray) -> None:
+        self.capsules = capsules
         self.capsules.flags.writeable = False
         self._a, self._b = self.capsules[:, 0:2], self.capsules[:, 2:4]
         self._r = self.capsules[:, 4]

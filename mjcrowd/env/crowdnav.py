@@ -14,7 +14,9 @@ from mjcrowd.env.observation import VECTOR_SIZE
 from mjcrowd.env.perceived import Sensing
 from mjcrowd.env.rewards import reward_terms
 from mjcrowd.geometry import distance
+from mjcrowd.env.routes import HumanRoutes
 from mjcrowd.humans.base import crowd_rng, has_tick_hook, make_crowd
+from mjcrowd.obstacles import CAPSULE_SIZE
 from mjcrowd.scenarios import Scenario, make_scenario
 from mjcrowd.worlds import make_world
 
@@ -58,7 +60,16 @@ class CrowdNavEnv(gym.Env):
     - ``goal``: (2,) goal position;
     - ``v_pref``: (1,) the robot's preferred (and maximum) speed;
     - ``heading``: (1,) the robot's heading (in the holonomic world: the
-      direction of its last non-zero velocity).
+      direction of its last non-zero velocity);
+    - ``obstacles``: (K, 5) the static obstacles as capsules, world frame:
+      [x1, y1, x2, y2, r], a segment swept by radius r (a wall: its axis and
+      half its thickness; a pillar: x1 = x2, y1 = y2 and its radius;
+      ``mjcrowd.obstacles``); the robot knows them as it knows its map, so
+      they are exact, undelayed, with or without perception;
+    - ``obstacles_mask``: (K,) bool, True where a row holds an obstacle. K is
+      the scenario family's number of capsules (``EnvConfig.obstacle_slots``).
+      Both entries exist only where K > 0: CrowdNav's families have none,
+      and their observations are exactly what they were.
     A history vector is [P_{t-1}x, P_{t-1}y, V_t x, V_t y, r, P_t x, P_t y]
     (paper eq. 3); H = ``history_len`` (3 in the paper, 1 for SACGNN). Before
     H steps have passed the missing vectors repeat the start state at rest.
@@ -90,7 +101,9 @@ class CrowdNavEnv(gym.Env):
 
     ## Episode end
     ``terminated`` on collision (the robot and human discs overlap at some
-    time during the step; ``collision_check="crowdnav"`` reproduces
+    time during the step, or the robot's disc enters a static obstacle, or,
+    in the MuJoCo world with the default ``collision_source``, their geoms
+    touch; ``info["collision_with"]`` says "human" or "obstacle"; ``collision_check="crowdnav"`` reproduces
     CrowdNav's check, which moves the humans with their previous step's
     velocity instead of the one they actually take) or success (the robot ends the step within its
     radius of the goal); collision wins when both happen. ``truncated`` when
@@ -102,7 +115,9 @@ class CrowdNavEnv(gym.Env):
     (smallest robot–human surface gap in the step), ``discomfort`` (d_min <
     0.2 without collision or success), ``human_collisions`` (human pairs
     overlapping after the step; only counted), ``disc_collision`` and
-    ``contact`` (the two kinds of robot–human collision; ``collision_source``
+    ``contact`` (the two kinds of robot–human collision;
+    ``collision_with``: "human", "obstacle" or None; ``obstacle_gap``: the
+    smallest robot–obstacle surface gap of the step, ``inf`` without obstacles; ``collision_source``
     picks which ends the episode: by default the disc in the holonomic world,
     which has no contacts, and either of them in the MuJoCo world), ``reward_terms``, ``time``, ``case_seed``,
     ``perception`` (None with ground truth; else the episode's running
@@ -132,7 +147,9 @@ class CrowdNavEnv(gym.Env):
     ## Version history
     - v0: first release; ``humans_mask``, ``perception`` and
       ``observation_delay`` added (all-True mask and the same episodes with
-      their defaults).
+      their defaults); ``obstacles``/``obstacles_mask``, ``scenario_file``
+      and the scenario families (docs/scenarios.md) added: empty entries and
+      the same episodes in CrowdNav's families.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # render_fps = 1/dt, set per env
@@ -155,6 +172,10 @@ class CrowdNavEnv(gym.Env):
                 "heading": spaces.Box(-np.pi, np.pi, (1,), np.float64),
             }
         )
+        self._obstacle_slots = k = config.obstacle_slots
+        if k:  # only where there are walls: CrowdNav's observations stay what they were, byte for byte
+            self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
+            self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
         self.world = make_world(config.world, config)
         self.crowd = make_crowd(config)
         if has_tick_hook(self.crowd):
@@ -196,7 +217,9 @@ class CrowdNavEnv(gym.Env):
     def _start(self, scenario: Scenario):
         self.scenario = scenario
         self._case_seed = scenario.seed
-        self._human_goals = scenario.human_goals
+        self._routes = HumanRoutes(scenario)
+        self._human_goals = self._routes.targets
+        self._obstacles, self._obstacles_mask = scenario.obstacle_map.observation(self._obstacle_slots)
         self._goal = scenario.robot_goal.copy()
         self.crowd.reset(scenario, crowd_rng(scenario.seed))
         self._sensing.begin(scenario.seed)
@@ -205,6 +228,8 @@ class CrowdNavEnv(gym.Env):
         self._steps = 0
         self._reset_done = True
         # Nothing has moved yet: the same keys as a step's info, at rest.
+        self._obstacle_gap = float(scenario.obstacle_map.clearance(state.robot_position).min()) - state.robot_radius \
+            if len(scenario.obstacle_map) else math.inf
         start = self._judge(events.current_gap(state), contact=False, state=state)
         terms = {k: 0.0 for k in reward_terms(self.config, False, False, np.inf, 0.0)}
         return self._observation(), self._info(state, start, terms, "running")
@@ -216,11 +241,14 @@ class CrowdNavEnv(gym.Env):
         before = self.world.state
         report = self.world.step(before.robot_position + displacement, self._human_velocities(before))
         after = self.world.state
+        self._routes.advance(after.human_positions)
+        self._human_goals = self._routes.targets
         self._steps += 1
         self._sensing.stepped(before, after)
         config = self.config
         gap = events.step_gap(report, config.collision_check, before, displacement, config.dt)
-        step = self._judge(gap, report.contact, after)
+        step = self._judge(gap, report.contact, after, report.obstacle_gap, report.obstacle_contact)
+        self._obstacle_gap = report.obstacle_gap
         progress = distance(before.robot_position, self._goal) - distance(after.robot_position, self._goal)
         terms = reward_terms(config, step.collided, step.succeeded, gap, progress)
         terminated = step.terminated
@@ -288,10 +316,11 @@ class CrowdNavEnv(gym.Env):
             state.robot_position, state.robot_velocity,
         )
 
-    def _judge(self, gap: float, contact: bool, state) -> events.StepEvents:
+    def _judge(self, gap: float, contact: bool, state, obstacle_gap: float = math.inf,
+               obstacle_contact: bool = False) -> events.StepEvents:
         # Success within the protocol's robot.radius of the goal, with or without footprint.
         return events.judge(gap, contact, self._collision_source, state.robot_position, self.config.robot.radius,
-                            self._goal)
+                            self._goal, obstacle_gap, obstacle_contact)
 
     def _info(self, state, step: events.StepEvents, terms: dict[str, float], event: str) -> dict:
         return {
@@ -301,6 +330,8 @@ class CrowdNavEnv(gym.Env):
             "human_collisions": self._count_human_overlaps(state),
             "disc_collision": step.disc_collision,
             "contact": step.contact,
+            "collision_with": step.collision_with,
+            "obstacle_gap": self._obstacle_gap,
             "reward_terms": terms,
             "time": state.time,
             "case_seed": self._case_seed,
@@ -308,6 +339,10 @@ class CrowdNavEnv(gym.Env):
         }
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy()}
+        observation = {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy()}
+        if self._obstacle_slots:
+            observation["obstacles"] = self._obstacles.copy()
+            observation["obstacles_mask"] = self._obstacles_mask.copy()
+        return observation
 
 

@@ -6,6 +6,7 @@ Pure functions of world states, so the env's ``step`` only sequences them.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -14,6 +15,8 @@ from mjcrowd.geometry import closest_approach, distance
 from mjcrowd.worlds.base import StepReport, WorldState
 
 EVENTS = ("success", "collision", "timeout", "running")
+# What a collision was with (info["collision_with"], EpisodeRecord.collision_with).
+COLLISION_PARTNERS = ("human", "obstacle")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,22 +28,33 @@ class StepEvents:
     contact: bool  # the bodies touched (physical worlds only)
     collided: bool  # what ends the episode as a collision, by collision_source
     succeeded: bool  # the robot ended the step within its radius of the goal
+    # The collision's partner: "human" (wins when both happen in one step),
+    # "obstacle", or None without a collision.
+    collision_with: str | None = None
 
     @property
     def terminated(self) -> bool:
         return self.collided or self.succeeded
 
 
-def judge(gap: float, contact: bool, collision_source: str, robot_position, robot_radius: float, goal) -> StepEvents:
-    disc_collision = gap < 0.0
+def _collides(disc: bool, contact: bool, collision_source: str) -> bool:
     if collision_source == "disc":
-        collided = disc_collision
-    elif collision_source == "contact":
-        collided = contact
-    else:  # "either"
-        collided = disc_collision or contact
+        return disc
+    if collision_source == "contact":
+        return contact
+    return disc or contact  # "either"
+
+
+def judge(gap: float, contact: bool, collision_source: str, robot_position, robot_radius: float, goal,
+          obstacle_gap: float = math.inf, obstacle_contact: bool = False) -> StepEvents:
+    """The step's events. A wall ends the episode by the same rule as a human
+    (``collision_source``: its disc gap, its contact, or either)."""
+    disc_collision = gap < 0.0
+    with_human = _collides(disc_collision, contact, collision_source)
+    with_obstacle = _collides(obstacle_gap < 0.0, obstacle_contact, collision_source)
     succeeded = distance(robot_position, goal) < robot_radius
-    return StepEvents(gap, disc_collision, contact, collided, succeeded)
+    partner = "human" if with_human else "obstacle" if with_obstacle else None
+    return StepEvents(gap, disc_collision, contact, with_human or with_obstacle, succeeded, partner)
 
 
 def step_gap(report: StepReport, collision_check: str, before: WorldState, displacement: np.ndarray,

@@ -6,6 +6,12 @@ reads only its neighbours' current positions and velocities, so a single
 simulator holding every human (and the robot when it is visible) yields the
 same velocities for all humans in one call; ``tests/test_orca.py`` checks this
 against the per-human construction on random scenes.
+
+Static obstacles go to RVO2 itself (``add_obstacle`` with counter-clockwise
+polygons, ``mjcrowd.obstacles.ObstacleMap.rvo_polygons``, then
+``process_obstacles`` before the first step): agents then keep
+``time_horizon_obst`` clear of them. RVO2 cannot remove an obstacle, so a
+solver is built per layout; without obstacles none is ever added.
 """
 
 from __future__ import annotations
@@ -29,9 +35,15 @@ def preferred_velocity(position, goal) -> tuple[float, float]:
 class RvoSolver:
     """One RVO2 simulator with a fixed set of agents; states are set every call."""
 
-    def __init__(self, radii, max_speeds, config: OrcaConfig, dt: float) -> None:
+    def __init__(self, radii, max_speeds, config: OrcaConfig, dt: float, obstacles=()) -> None:
         self._sim = pyrvo.RVOSimulator()
         self._sim.set_time_step(dt)
+        # Counter-clockwise polygons (RVO2's rule for a solid obstacle).
+        self.obstacles = tuple(tuple(map(tuple, polygon)) for polygon in obstacles)
+        for polygon in self.obstacles:
+            self._sim.add_obstacle(list(polygon))
+        if self.obstacles:
+            self._sim.process_obstacles()
         margin = config.radius_margin + config.safety_space
         for radius, max_speed in zip(radii, max_speeds):
             self._sim.add_agent(
@@ -97,12 +109,25 @@ class OrcaCrowd(Crowd):
             speeds.append(1.0)
         self.n_humans = n_humans
         self.robot_visible = robot_visible
+        self._agents = (radii, speeds, config, dt)
         self._solver = RvoSolver(radii, speeds, config, dt)
+        self._speed_scale = None
+
+    def reset(self, scenario, rng) -> None:
+        """A solver for the scenario's obstacles (kept while the layout
+        repeats), and its humans' speed factors."""
+        polygons = tuple(tuple(map(tuple, p)) for p in scenario.obstacle_map.rvo_polygons())
+        if polygons != self._solver.obstacles:
+            self._solver = RvoSolver(*self._agents, obstacles=polygons)
+        scale = scenario.human_speed_scale
+        self._speed_scale = None if scale is None else np.asarray(scale, dtype=float).tolist()
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         positions = human_pos.tolist()
         velocities = human_vel.tolist()
         prefs = [preferred_velocity(p, g) for p, g in zip(positions, human_goals.tolist())]
+        if self._speed_scale is not None:  # slower walkers (a family's flow speed)
+            prefs = [(u * k, v * k) for (u, v), k in zip(prefs, self._speed_scale)]
         if self.robot_visible:
             positions.append(robot_pos.tolist())
             velocities.append(robot_vel.tolist())

@@ -6,7 +6,17 @@ import numpy as np
 
 from mjcrowd.config import CONTROL_DT, OrcaConfig
 from mjcrowd.humans.orca import RvoSolver, preferred_velocity
+from mjcrowd.obstacles import ObstacleMap
 from mjcrowd.policies.base import Policy, visible_states
+
+
+def _observed_polygons(observation) -> tuple:
+    """RVO2 polygons of the observed obstacles (none without the entries)."""
+    rows = observation.get("obstacles")
+    if rows is None or not len(rows):
+        return ()
+    capsules = np.asarray(rows)[np.asarray(observation["obstacles_mask"], dtype=bool)]
+    return tuple(tuple(map(tuple, p)) for p in ObstacleMap.from_capsules(capsules).rvo_polygons())
 
 
 class OrcaPolicy(Policy):
@@ -15,7 +25,9 @@ class OrcaPolicy(Policy):
     It sees the humans of the unmasked slots only. The humans' goals are
     unknown to it, so their preferred velocity is zero;
     ``safety_space`` inflates every agent's radius (CrowdNav used 0 for the
-    baseline, 0.15 for imitation demonstrations).
+    baseline, 0.15 for imitation demonstrations). Static obstacles come
+    from the observation (``obstacles``/``obstacles_mask``: the robot's map)
+    and go to RVO2 as polygons, rebuilt when the map changes.
     """
 
     name = "orca"
@@ -31,9 +43,10 @@ class OrcaPolicy(Policy):
         robot_p, robot_v, robot_r, human_p, human_v, human_r = visible_states(observation)
         v_pref = float(observation["v_pref"][0])
         n = len(human_p)
-        if self._solver is None or self._solver.n_agents != n + 1:
+        polygons = _observed_polygons(observation)
+        if self._solver is None or self._solver.n_agents != n + 1 or self._solver.obstacles != polygons:
             radii = [robot_r, *human_r.tolist()]
-            self._solver = RvoSolver(radii, [v_pref] + [1.0] * n, self.config, self.dt)
+            self._solver = RvoSolver(radii, [v_pref] + [1.0] * n, self.config, self.dt, polygons)
         positions = [robot_p.tolist(), *human_p.tolist()]
         velocities = [robot_v.tolist(), *human_v.tolist()]
         prefs = [preferred_velocity(positions[0], observation["goal"].tolist())] + [(0.0, 0.0)] * n

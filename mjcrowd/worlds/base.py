@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 
 import numpy as np
 
@@ -39,10 +40,16 @@ class StepReport:
     between the robot disc and human i over the step; negative is an overlap.
     contact: True when the bodies physically touched (always False in worlds
     without contact physics).
+    obstacle_gap: smallest surface distance between the robot disc and any
+    static obstacle over the step (``inf`` without obstacles; negative: the
+    disc entered one). obstacle_contact: the robot's geoms touched an
+    obstacle's (physical worlds).
     """
 
     min_gap: np.ndarray
     contact: bool = False
+    obstacle_gap: float = math.inf
+    obstacle_contact: bool = False
 
 
 class World(abc.ABC):

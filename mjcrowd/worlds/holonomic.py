@@ -1,7 +1,9 @@
 """The kinematic world of CrowdNav and the paper: the robot jumps to the point.
 
 Robot velocity V = ΔP / Δt; humans move with their commanded velocity. The
-robot–human check is continuous over the step, as CrowdNav's.
+robot–human check is continuous over the step, as CrowdNav's; so is the
+robot–obstacle check (the disc swept along the step's straight motion
+against the scenario's capsules, ``ObstacleMap.swept_clearance``).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ class HolonomicWorld(World):
 
     def reset(self, scenario: Scenario) -> WorldState:
         n = scenario.n_humans
+        self._obstacles = scenario.obstacle_map
         self._human_radii = np.full(n, self._human_radius)
         self._state = WorldState(
             time=0.0,
@@ -58,7 +61,9 @@ class HolonomicWorld(World):
             human_velocities=np.asarray(human_velocities, dtype=float),
             human_radii=s.human_radii,
         )
-        return StepReport(min_gap=centre - s.robot_radius - s.human_radii)
+        obstacle_gap = (self._obstacles.swept_clearance(s.robot_position, next_point) - s.robot_radius
+                        if len(self._obstacles) else math.inf)
+        return StepReport(min_gap=centre - s.robot_radius - s.human_radii, obstacle_gap=obstacle_gap)
 
     @property
     def state(self) -> WorldState:

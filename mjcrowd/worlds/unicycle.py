@@ -28,7 +28,8 @@ Collisions: ``StepReport.min_gap[i]`` is the smallest robot–human disc gap ove
 the step, with the relative motion taken as straight between consecutive
 ticks (every 10 ms; the chord of an arc is within v·ω·h²/8 ≈ 0.03 mm of it), so
 a step driven straight at constant speed gives the holonomic world's
-continuous check. ``contact`` is always False.
+continuous check. ``contact`` is always False. ``obstacle_gap`` is the disc
+swept along the same tick-to-tick chords against the scenario's obstacles.
 
 ``last_step_trace`` holds the per-tick poses and twists of the latest step.
 
@@ -86,6 +87,7 @@ class UnicycleWorld(World):
 
     def reset(self, scenario: Scenario) -> WorldState:
         n = scenario.n_humans
+        self._obstacles = scenario.obstacle_map
         self._human_radii = np.full(n, self._human_radius)
         self._reach = self._robot_radius + self._human_radii
         start = scenario.robot_start
@@ -157,7 +159,9 @@ class UnicycleWorld(World):
 
         self._steps += 1
         self._state = self._make_state(human_velocities, s.human_positions + human_step)
-        return StepReport(min_gap=min_centre - self._reach)
+        obstacle_gap = (self._obstacles.swept_clearance_path(trace[:, :2]) - self._robot_radius
+                        if len(self._obstacles) else math.inf)
+        return StepReport(min_gap=min_centre - self._reach, obstacle_gap=obstacle_gap)
 
     @property
     def state(self) -> WorldState:
