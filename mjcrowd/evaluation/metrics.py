@@ -35,12 +35,17 @@ class EpisodeRecord:
     # them over episodes, then mjcrowd.perception.metrics.summarise). Left out
     # of the JSON when None, so runs without perception keep their files.
     perception: dict | None = None
+    # What a collision was with: "human", "obstacle" (a wall, a pillar), or
+    # None (no collision). Left out of the JSON when None, so files without
+    # it (and runs without collisions) read and write as before.
+    collision_with: str | None = None
 
     def to_json(self) -> dict:
         row = dataclasses.asdict(self)
         row["return"] = row.pop("return_")
-        if row["perception"] is None:
-            del row["perception"]
+        for optional in ("perception", "collision_with"):
+            if row[optional] is None:
+                del row[optional]
         return row
 
     @classmethod
@@ -71,6 +76,8 @@ def summarize(records: list[EpisodeRecord]) -> dict:
         # Normal-approximation standard error, to read differences against.
         "success_rate_se": math.sqrt(success_rate * (1 - success_rate) / n),
         "collision_rate": counts["collision"] / n,
+        # The part of collision_rate that hit a wall or a pillar (0 in CrowdNav's families).
+        "obstacle_collision_rate": sum(r.collision_with == "obstacle" for r in records) / n,
         "timeout_rate": counts["timeout"] / n,
         "nav_time": _mean(r.nav_time for r in successes),
         "discomfort_frequency": discomfort_steps / steps if steps else 0.0,

@@ -69,6 +69,7 @@ def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list 
         contact=contact,
         tracking=tracking.summary() if tracking is not None else None,
         perception=info.get("perception"),
+        collision_with=info.get("collision_with"),
     )
 
 

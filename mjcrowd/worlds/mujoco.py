@@ -24,7 +24,10 @@ Collisions. ``StepReport.min_gap[i]`` is the smallest gap between the robot
 disc and human i's disc (benchmark radii, 0.3 m each, from the config),
 sampled at every control tick including the start of the step (every 10 ms).
 ``StepReport.contact`` is True when any robot geom touched any human geom at
-any tick (MuJoCo contact sensors). **By default an episode in this world ends
+any tick (MuJoCo contact sensors). Static obstacles (a scenario family's
+walls and pillars: the scene's pool of static geoms, ``CrowdScene.place_obstacles``
+at reset) give ``obstacle_contact`` the same way (one sensor for all of
+them) and ``obstacle_gap`` from the disc swept along the ticks' positions. **By default an episode in this world ends
 on either of them** (``EnvConfig.collision_source="auto"``): a human walking
 into the robot is stopped by the chassis, often before the discs overlap, so
 the disc alone misses most real collisions (ORCA, 5 humans, 500 test cases:
@@ -119,7 +122,7 @@ class MujocoWorld(World):
         self.dt = float(config.dt)
         self.n_humans = n = config.n_humans
         self.robot = robot = config.robot_spec
-        self.scene = scene = CrowdScene(n, robot)
+        self.scene = scene = CrowdScene(n, robot, config.obstacle_slots)
         self.model, self.data = scene.model, scene.data
         self.camera_names = scene.camera_names
         self.top_down_camera = scene.top_down_camera
@@ -140,6 +143,8 @@ class MujocoWorld(World):
         self._qpos_log = np.zeros((rows, self.model.nq))
         self._qvel_log = np.zeros((rows, self.model.nv))
         self._contact_log = np.zeros((rows, n))
+        self._obstacle_contact_log = np.zeros(rows)
+        self._obstacles = None  # the episode's ObstacleMap where the scene has slots
         self._target: tuple[float, float] | None = None
         self._previous_target: tuple[float, float] | None = None
         # Ladder factors. Actuation delay (mjcrowd.worlds.delay): whole ticks,
@@ -174,6 +179,12 @@ class MujocoWorld(World):
         elif self._randomised:  # back to the nominal physics after a randomised episode
             self._nominal.restore(self.model)
             self._randomised, self._draw = False, None
+        if self.scene.obstacle_slots:
+            self._obstacles = scenario.obstacle_map
+            self.scene.place_obstacles(self._obstacles.capsules)
+        elif len(scenario.obstacle_map):
+            raise ValueError("this world was built without obstacle slots (a CrowdNav family); the scenario has "
+                             f"{len(scenario.obstacle_map)} obstacle capsules")
         self.scene.reset(scenario.robot_start, float(scenario.robot_heading), scenario.human_starts)
         self.controller.reset()
         self._steps = 0
@@ -203,6 +214,8 @@ class MujocoWorld(World):
         qpos_log[0] = qpos
         qvel_log[0] = qvel
         contact_log[0] = contacts
+        obstacle_contact, obstacle_log = scene.obstacle_contact, self._obstacle_contact_log
+        obstacle_log[0] = obstacle_contact[0]
         robot_qpos, robot_qvel, wheel_ctrl = scene.robot_qpos, scene.robot_qvel, scene.wheel_ctrl
         wheel_speeds = self.controller.actuator_targets
         human_tick, human_ctrl = self.human_tick, scene.human_ctrl
@@ -249,6 +262,7 @@ class MujocoWorld(World):
             qpos_log[tick] = qpos
             qvel_log[tick] = qvel
             contact_log[tick] = contacts
+            obstacle_log[tick] = obstacle_contact[0]
             if hooks:
                 now = ticks_before + tick
                 for hook in hooks:
@@ -266,7 +280,12 @@ class MujocoWorld(World):
         robot_xy = qpos_log[:, scene.robot_xy_adr].view(np.complex128)  # (ticks + 1, 1)
         human_xy = qpos_log[:, scene.human_qpos_adr].view(np.complex128)  # (ticks + 1, N)
         centre = np.abs(human_xy - robot_xy).min(axis=0)
-        return StepReport(min_gap=centre - self._reach, contact=bool(contact_log.any()))
+        if not self.scene.obstacle_slots:
+            return StepReport(min_gap=centre - self._reach, contact=bool(contact_log.any()))
+        # The disc swept along the tick-to-tick chords, as in the unicycle world.
+        obstacle_gap = self._obstacles.swept_clearance_path(qpos_log[:, scene.robot_xy_adr]) - self._robot_radius
+        return StepReport(min_gap=centre - self._reach, contact=bool(contact_log.any()),
+                          obstacle_gap=obstacle_gap, obstacle_contact=bool(obstacle_log.any()))
 
     @property
     def state(self) -> WorldState:

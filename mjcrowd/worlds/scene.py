@@ -17,6 +17,24 @@ Composed with ``dm_control.mjcf`` from the Menagerie-style assets
   world x and y; one contact sensor per human counts the contacts between
   that human and any geom of the robot.
 
+- obstacles: a pool of ``obstacle_slots`` static slots in the body
+  ``obstacles`` (none by default: the scene is then the one it always was),
+  each a box (a wall's straight side) and two upright cylinders (its rounded
+  ends, or a pillar), ``WALL_HEIGHT`` tall, geom group ``OBSTACLE_GROUP``;
+  they touch the robot and the humans, not the floor. ``place_obstacles``
+  moves and sizes them at reset from the scenario's capsules; one contact
+  sensor (``obstacle_contact``) counts the robot's contacts with them.
+
+  Why a pool repositioned at reset rather than one compiled scene per
+  layout: a scene compiles in tens of milliseconds
+  (``benchmarks/obstacle_scene.py``) while repositioning costs microseconds,
+  and the world's ``model``/``data`` stay the same objects, which the
+  LiDAR, the renderer and the randomisation's nominal copy hold. Sizes are
+  model edits, so each placement also rewrites the geoms' bounding spheres
+  and boxes (``geom_rbound``/``geom_aabb``), and the scene turns MuJoCo's
+  midphase off (its per-body trees are built at compile time); the
+  broadphase then culls on the fresh bounds.
+
 The model is built once per world (N is fixed); ``CrowdScene.reset`` only
 restores the ``home`` keyframe (qpos/qvel/ctrl/act; it also clears time,
 warnings and the solver's warm start), places the bodies and calls
@@ -50,6 +68,18 @@ ARENA_HALF_WIDTH = 6.0  # m, what the top_down camera covers around the centre
 TOP_DOWN_CAMERA = "top_down"  # arena.xml's
 HOME_KEYFRAME = "home"  # the scene's keyframe (every robot model has one of this name too)
 ROBOT_ROOT_JOINT = "root"  # the free joint on the attachment frame
+FLOOR_GROUP = 0  # arena.xml's floor: the only geom of group 0 (the LiDAR skips it by group)
+# Static obstacles (the pool of build_mjcf):
+OBSTACLES_BODY = "obstacles"
+OBSTACLE_GROUP = 1  # drawn by default (groups 0-2), seen by the LiDAR
+WALL_HEIGHT = 2.0  # m, above the humans (1.7 m) and the LiDAR slice
+# contype/conaffinity 2/2: meets the chassis (4/2), the wheels (1/3) and the
+# humans (2/4), never the floor (1/1); static-static pairs MuJoCo skips itself.
+OBSTACLE_CONTYPE = OBSTACLE_CONAFFINITY = 2
+OBSTACLE_RGBA = (0.55, 0.52, 0.48, 1.0)
+OBSTACLE_CONTACT_SENSOR = "obstacle_contact"
+# Where a slot's unused box goes: under the floor, no size, no contacts.
+_PARKED_SIZE = 1e-4
 
 # The default robot's names, kept importable (code uses the scene's ``robot``).
 _DEFAULT = robot_spec()
@@ -112,10 +142,33 @@ def _human(index: int):
     return body
 
 
-def build_mjcf(n_humans: int, robot: RobotSpec = _DEFAULT):
+def obstacle_geom_names(slot: int) -> tuple[str, str, str]:
+    """The box (side) and the two cylinders (ends) of obstacle slot ``slot``."""
+    return f"obstacle_{slot}_side", f"obstacle_{slot}_start", f"obstacle_{slot}_end"
+
+
+def _add_obstacle_pool(arena, slots: int, robot_body) -> None:
+    body = arena.worldbody.add("body", name=OBSTACLES_BODY)
+    common = dict(contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, group=OBSTACLE_GROUP,
+                  rgba=OBSTACLE_RGBA, condim=3)
+    half_height = 0.5 * WALL_HEIGHT
+    for slot in range(slots):
+        side, start, end = obstacle_geom_names(slot)
+        # Placeholder sizes: place_obstacles sets the real ones at every reset.
+        body.add("geom", name=side, type="box", size=(0.5, 0.05, half_height), pos=(0, 0, -10), **common)
+        for name in (start, end):
+            body.add("geom", name=name, type="cylinder", size=(0.05, half_height), pos=(0, 0, -10), **common)
+    arena.sensor.add("contact", name=OBSTACLE_CONTACT_SENSOR, subtree1=robot_body, body2=body, data="found")
+    # Sizes change at reset; the midphase's per-body trees would not follow.
+    arena.option.flag.midphase = "disable"
+
+
+def build_mjcf(n_humans: int, robot: RobotSpec = _DEFAULT, obstacle_slots: int = 0):
     """The scene as a dm_control ``mjcf.RootElement`` (edit it, then compile)."""
     if not isinstance(n_humans, int) or n_humans < 0:
         raise ValueError(f"n_humans must be a non-negative integer, got {n_humans!r}")
+    if not isinstance(obstacle_slots, int) or obstacle_slots < 0:
+        raise ValueError(f"obstacle_slots must be a non-negative integer, got {obstacle_slots!r}")
     arena = _arena()
     model = _robot(robot)
     arena.worldbody.attach(model).add("freejoint", name=ROBOT_ROOT_JOINT)
@@ -131,19 +184,21 @@ def build_mjcf(n_humans: int, robot: RobotSpec = _DEFAULT):
             body2=body.find("body", human.BODY), data="found",
         )
         home_qpos += [0.0, 0.0]
+    if obstacle_slots:
+        _add_obstacle_pool(arena, obstacle_slots, robot_body)
     arena.keyframe.add("key", name=HOME_KEYFRAME, qpos=home_qpos)
     return arena
 
 
 @functools.lru_cache(maxsize=None)
-def _compiled_xml(n_humans: int, robot: RobotSpec) -> tuple[str, tuple]:
-    """Composing with mjcf costs ~50 ms; the XML is cached per crowd size and robot."""
-    arena = build_mjcf(n_humans, robot)
+def _compiled_xml(n_humans: int, robot: RobotSpec, obstacle_slots: int = 0) -> tuple[str, tuple]:
+    """Composing with mjcf costs ~50 ms; the XML is cached per crowd size, robot and obstacle pool."""
+    arena = build_mjcf(n_humans, robot, obstacle_slots)
     return arena.to_xml_string(), tuple(arena.get_assets().items())
 
 
-def build_model(n_humans: int, robot: RobotSpec = _DEFAULT) -> mujoco.MjModel:
-    xml, assets = _compiled_xml(n_humans, robot)
+def build_model(n_humans: int, robot: RobotSpec = _DEFAULT, obstacle_slots: int = 0) -> mujoco.MjModel:
+    xml, assets = _compiled_xml(n_humans, robot, obstacle_slots)
     return mujoco.MjModel.from_xml_string(xml, dict(assets))
 
 
@@ -167,10 +222,11 @@ class CrowdScene:
     as of the latest physics step).
     """
 
-    def __init__(self, n_humans: int, robot: RobotSpec = _DEFAULT) -> None:
+    def __init__(self, n_humans: int, robot: RobotSpec = _DEFAULT, obstacle_slots: int = 0) -> None:
         self.n_humans = n_humans
         self.robot = robot
-        self.model = model = build_model(n_humans, robot)
+        self.obstacle_slots = obstacle_slots
+        self.model = model = build_model(n_humans, robot, obstacle_slots)
         self.data = data = mujoco.MjData(model)
         self.timestep = float(model.opt.timestep)
         self.home_key = model.key(HOME_KEYFRAME).id
@@ -238,6 +294,15 @@ class CrowdScene:
         self.human_qvel = data.qvel[human_dofs].reshape(n_humans, 2)
         self.human_ctrl = data.ctrl[human_act].reshape(n_humans, 2)
         self.human_contacts = data.sensordata[contacts]
+        # The obstacle pool: (slots, 3) geom ids (side box, start and end cylinders).
+        self.obstacle_geom_ids = np.array(
+            [[model.geom(name).id for name in obstacle_geom_names(k)] for k in range(obstacle_slots)],
+            dtype=int).reshape(obstacle_slots, 3)
+        if obstacle_slots:
+            adr = int(model.sensor(OBSTACLE_CONTACT_SENSOR).adr[0])
+            self.obstacle_contact = data.sensordata[adr:adr + 1]
+        else:
+            self.obstacle_contact = np.zeros(1)
 
     # -- named physics queries ----------------------------------------------
 
@@ -254,6 +319,48 @@ class CrowdScene:
         self.robot_qpos[:] = (x, y, self.robot_home_height, math.cos(half), 0.0, 0.0, math.sin(half))
         self.human_qpos[:] = human_xy
         mujoco.mj_forward(model, data)
+
+    def place_obstacles(self, capsules: np.ndarray) -> None:
+        """Move and size the pool to ``capsules`` (K, 5) [x1, y1, x2, y2, r]
+        (``ObstacleMap.capsules``), K <= ``obstacle_slots``; the slots left
+        over are parked under the floor without contacts. Call before
+        ``reset`` (which runs ``mj_forward``)."""
+        capsules = np.asarray(capsules, dtype=float).reshape(-1, 5)
+        if len(capsules) > self.obstacle_slots:
+            raise ValueError(f"the scenario has {len(capsules)} obstacle capsules, this scene "
+                             f"{self.obstacle_slots} slots")
+        h = 0.5 * WALL_HEIGHT
+        for slot, (side, start, end) in enumerate(self.obstacle_geom_ids.tolist()):
+            if slot < len(capsules):
+                x1, y1, x2, y2, r = capsules[slot].tolist()
+                length = math.hypot(x2 - x1, y2 - y1)
+                self._set_geom(start, (x1, y1, h), (1.0, 0.0, 0.0, 0.0), (r, h, 0.0), (r, r, h), True)
+                self._set_geom(end, (x2, y2, h), (1.0, 0.0, 0.0, 0.0), (r, h, 0.0), (r, r, h), length > 0.0)
+                if length > 0.0:
+                    half = 0.5 * math.atan2(y2 - y1, x2 - x1)
+                    size = (0.5 * length, r, h)
+                    self._set_geom(side, (0.5 * (x1 + x2), 0.5 * (y1 + y2), h),
+                                   (math.cos(half), 0.0, 0.0, math.sin(half)), size, size, True)
+                    continue
+                parked = (side,)
+            else:
+                parked = (side, start, end)
+            for geom in parked:
+                tiny = (_PARKED_SIZE,) * 3
+                self._set_geom(geom, (0.0, 0.0, -10.0), (1.0, 0.0, 0.0, 0.0), tiny, tiny, False)
+
+    def _set_geom(self, geom: int, pos, quat, size, half_box, active: bool) -> None:
+        model = self.model
+        model.geom_pos[geom] = pos
+        model.geom_quat[geom] = quat
+        model.geom_size[geom] = size
+        # The bounds MuJoCo culls with (compiled once; kept true to the new size).
+        model.geom_aabb[geom] = (0.0, 0.0, 0.0, *half_box)
+        model.geom_rbound[geom] = math.sqrt(sum(s * s for s in half_box)) if model.geom_type[geom] == \
+            mujoco.mjtGeom.mjGEOM_BOX else math.hypot(size[0], size[1])
+        model.geom_contype[geom] = OBSTACLE_CONTYPE if active else 0
+        model.geom_conaffinity[geom] = OBSTACLE_CONAFFINITY if active else 0
+        model.geom_rgba[geom, 3] = OBSTACLE_RGBA[3] if active else 0.0
 
     def robot_position(self) -> np.ndarray:
         return self.robot_qpos[:2].copy()
