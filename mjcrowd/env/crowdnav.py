@@ -222,7 +222,7 @@ class CrowdNavEnv(gym.Env):
         self._obstacles, self._obstacles_mask = scenario.obstacle_map.observation(self._obstacle_slots)
         self._goal = scenario.robot_goal.copy()
         self.crowd.reset(scenario, crowd_rng(scenario.seed))
-        self._sensing.begin(scenario.seed)
+        self._sensing.begin(scenario.seed, scenario.obstacle_map)
         state = self.world.reset(scenario)
         self._sensing.started(state)
         self._steps = 0

@@ -15,7 +15,8 @@ LiDAR scan (20 Hz by default, 5 per control step):
 
 1. the robot's pose estimate drifts (``PoseError``: AMCL-like error, an OU
    process per axis and for the heading);
-2. the LiDAR slice is cast from the true sensor pose: ``MujocoLidar``
+2. the LiDAR slice is cast from the true sensor pose (humans and the
+   scenario's static obstacles): ``MujocoLidar``
    (``mj_multiRay``) in the MuJoCo world, from a ``MujocoWorld`` frame hook
    (``add_frame_hook``, added when the env is built, so it runs before a
    video recorder's) every scan period inside the step; ``scan_discs`` on the human discs in
@@ -25,8 +26,10 @@ LiDAR scan (20 Hz by default, 5 per control step):
    holonomic world, whose robot moves at constant velocity, from the per-tick
    trace in the unicycle world);
 3. the hits are placed in the world with the *estimated* sensor pose, so
-   the pose error moves the humans as it would on the robot; detections
-   (``detect``) feed the ``Tracker``;
+   the pose error moves the humans as it would on the robot; hits within
+   ``DetectionConfig.map_filter_distance`` of a known obstacle are dropped
+   (the robot has the map, as AMCL does); detections (``detect``) feed the
+   ``Tracker``;
 4. slots: a confirmed track keeps its slot while it lives and is among the
    N nearest to the robot's estimate; farther tracks are dropped; a new
    track takes the lowest free slot, nearest first; empty slots are masked.
@@ -57,7 +60,7 @@ from mjcrowd.config import EnvConfig
 from mjcrowd.env.observation import EMPTY, ViewTimeline
 from mjcrowd.geometry import wrap_angle
 from mjcrowd.perception.config import PoseErrorConfig, whole_periods
-from mjcrowd.perception.detection import detect
+from mjcrowd.perception.detection import detect, drop_map_hits
 from mjcrowd.perception.lidar import beam_points, scan_discs
 from mjcrowd.perception.metrics import TrackingMetrics, in_range
 from mjcrowd.perception.tracking import Tracker, Tracks
@@ -212,6 +215,7 @@ class Sensing:
                 self._lidar = MujocoLidar(scene.model, scene.data, perception.lidar, scene.robot_body_id,
                                           robot=scene.robot)
         self.rng = np.random.default_rng(0)
+        self._obstacles = None
         self._warming = False
         self._due = 0
         if self._hooked:  # now, so that hooks added later (a video) run after the scan
@@ -219,7 +223,11 @@ class Sensing:
 
     # -- episode ---------------------------------------------------------------
 
-    def begin(self, case_seed: int) -> None:
+    def begin(self, case_seed: int, obstacles=None) -> None:
+        """A new episode: the case seed's noise stream and the scenario's
+        static obstacles (an ``ObstacleMap``, or None: none), which the scan
+        sees and the robot's map filters out of the detections."""
+        self._obstacles = obstacles if obstacles is not None and len(obstacles) else None
         self.timeline.reset()
         self.rng = np.random.default_rng([PERCEPTION_STREAM, int(case_seed) % 2**64])
         if self.perception is not None:
@@ -325,10 +333,13 @@ class Sensing:
             origin, heading = self._lidar.origin, self._lidar.heading
         else:
             origin, heading = moment.robot_position, moment.robot_heading
-            ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng)
+            ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng,
+                                self._obstacles)
         origin = origin + error[:2]
         heading = heading + error[2]
         points = beam_points(ranges, origin, heading, lidar)
         self._last_scan = (origin, heading, points)
+        # The map's walls are not people: their hits never reach the clusterer.
+        points = drop_map_hits(points, self._obstacles, self.detection_config.map_filter_distance)
         found = detect(points, origin, self.detection_config)
         return self.tracker.step(found.centres)

@@ -41,6 +41,11 @@ class DetectionConfig:
     min_points: int = 3
     dbscan_eps: float = 0.3  # m; people detectors use 0.2-0.3 (sklearn's default 0.5)
     human_radius: float = HUMAN_RADIUS  # m, for the centre correction
+    # m: hits this close to a known obstacle (the robot's map, as AMCL has it)
+    # are dropped before clustering, so walls do not become humans; 0 = off.
+    # Wider than the pose error's 5 cm per axis plus 0.03 rad at a few metres,
+    # narrower than a human (0.3 m), whose hits against a wall partly survive.
+    map_filter_distance: float = 0.25
 
     def __post_init__(self) -> None:
         choice("detection method", self.method, METHODS)
@@ -48,6 +53,8 @@ class DetectionConfig:
         at_least("min_points", self.min_points, 1)
         positive("dbscan_eps", self.dbscan_eps)
         positive("human_radius", self.human_radius)
+        if not (isinstance(self.map_filter_distance, (int, float)) and self.map_filter_distance >= 0.0):
+            raise ValueError(f"map_filter_distance must be >= 0 m, got {self.map_filter_distance!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,6 +152,20 @@ def cluster_centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, 
     first = np.searchsorted(labels[order], np.arange(k))
     half_widths = 0.5 * (np.maximum.reduceat(lateral[order], first) - np.minimum.reduceat(lateral[order], first))
     return Detections(centres, half_widths, counts)
+
+
+def drop_map_hits(points: np.ndarray, obstacles, distance: float) -> np.ndarray:
+    """``points`` (n_beams, 2) with the hits within ``distance`` of a known
+    obstacle (an ``ObstacleMap``) turned into misses (NaN), beam order kept."""
+    if distance <= 0.0 or obstacles is None or not len(obstacles):
+        return points
+    hit = ~np.isnan(points[:, 0])
+    near = np.zeros(len(points), dtype=bool)
+    near[hit] = obstacles.clearance(points[hit]) < distance
+    if near.any():
+        points = points.copy()
+        points[near] = np.nan
+    return points
 
 
 def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> Detections:

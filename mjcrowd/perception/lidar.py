@@ -112,6 +112,7 @@ def scan_discs(
     radii: np.ndarray,
     config: LidarConfig,
     rng: np.random.Generator | None,
+    obstacles=None,
 ) -> np.ndarray:
     """Ranges (n_beams,) from ``origin`` (2,) to discs ``centres`` (N, 2) of
     ``radii`` (N,); ``inf`` where a beam hits nothing within ``max_range``.
@@ -119,7 +120,9 @@ def scan_discs(
     Each beam keeps its nearest hit, so a disc hidden behind another gets no
     beam: occlusion is exact. A sensor inside a disc sees its far wall (as
     ``mj_ray`` does). Noise is drawn from ``rng`` after the nearest hit is
-    chosen; ``rng=None`` gives the noise-free scan.
+    chosen; ``rng=None`` gives the noise-free scan. ``obstacles`` (an
+    ``mjcrowd.obstacles.ObstacleMap``) adds the static obstacles, cast
+    exactly too (``ObstacleMap.ray_ranges``) and occluding as the discs do.
     """
     directions = beam_directions(heading, config)  # (B, 2)
     relative = np.asarray(centres, dtype=float).reshape(-1, 2) - np.asarray(origin, dtype=float)
@@ -134,6 +137,8 @@ def scan_discs(
     t = np.where(near >= 0.0, near, far)  # far root when the origin is inside
     t = np.where((discriminant >= 0.0) & (t >= 0.0), t, np.inf)
     ranges = t.min(axis=1) if len(relative) else np.full(config.n_beams, np.inf)
+    if obstacles is not None and len(obstacles):
+        np.minimum(ranges, obstacles.ray_ranges(origin, directions), out=ranges)
     ranges[ranges > config.max_range] = np.inf
     return add_range_noise(ranges, config, rng)
 
@@ -163,10 +168,12 @@ class MujocoLidar:
     below 0.1 % for tilts under 2.5°. ``origin`` and ``heading`` give the
     sensor's planar pose at the latest scan.
 
-    Exclusions: ``body_id``'s own geoms (``bodyexclude``), and static geoms
-    (the floor, ``flg_static=False``). ``bodyexclude`` does not cover child
-    bodies (the wheels), but at 0.45 m no robot geom is in the slice.
-    ``geom_groups`` limits the hits to those groups (None: all groups).
+    Exclusions: ``body_id``'s own geoms (``bodyexclude``), and the floor by
+    its geom group (``mjcrowd.worlds.scene.FLOOR_GROUP``, the only geom of
+    it): static obstacles (walls, pillars) are hit. ``bodyexclude`` does not
+    cover child bodies (the wheels), but at 0.45 m no robot geom is in the
+    slice. ``geom_groups`` limits the hits to those groups (None: every
+    group but the floor's).
 
     ``cull`` (default): only beams that can meet a geom are cast. Every
     candidate geom's bounding sphere (``geom_rbound``) cuts the scan plane in
@@ -210,20 +217,20 @@ class MujocoLidar:
         self._pnt = np.empty(3)
         self._dist = np.empty(n)
         self.geom_ids = np.empty(n, dtype=np.int32)  # hit geom per beam, -1 for none
+        from mjcrowd.worlds.scene import FLOOR_GROUP
+
         if geom_groups is None:
-            self._groups = None
-        else:
-            require(all(0 <= g < 6 for g in geom_groups), f"geom_groups must lie in 0..5, got {geom_groups!r}")
-            self._groups = np.zeros(6, dtype=np.uint8)
-            self._groups[list(geom_groups)] = 1
+            geom_groups = tuple(g for g in range(6) if g != FLOOR_GROUP)
+        require(all(0 <= g < 6 for g in geom_groups), f"geom_groups must lie in 0..5, got {geom_groups!r}")
+        geom_groups = tuple(g for g in geom_groups if g != FLOOR_GROUP)
+        self._groups = np.zeros(6, dtype=np.uint8)
+        self._groups[list(geom_groups)] = 1
         self._ranges = np.empty(n)
         self.origin = np.zeros(2)
         self.heading = 0.0
-        # Geoms a beam could hit: not static, not the excluded body's, in the groups.
+        # Geoms a beam could hit: in the groups (not the floor), not the excluded body's.
         bodies = model.geom_bodyid
-        candidate = (model.body_weldid[bodies] != 0) & (bodies != self.body_id)
-        if geom_groups is not None:
-            candidate &= np.isin(model.geom_group, geom_groups)
+        candidate = (bodies != self.body_id) & np.isin(model.geom_group, geom_groups)
         self._candidates = np.flatnonzero(candidate)
         self._rbound = model.geom_rbound[self._candidates] * (1.0 + 1e-9) + 1e-9
         types = model.geom_type[self._candidates]
@@ -243,7 +250,7 @@ class MujocoLidar:
         beams = self._beams_to_cast(rotation) if self.cull else None
         if beams is None:
             self._multi_ray(
-                self.model, self.data, self._pnt, self._vec.reshape(-1), self._groups, False,
+                self.model, self.data, self._pnt, self._vec.reshape(-1), self._groups, True,
                 self.body_id, self.geom_ids, self._dist, None, self.config.n_beams, self.config.max_range,
             )
             ranges[:] = self._dist
@@ -253,7 +260,7 @@ class MujocoLidar:
             if len(beams):
                 dist, ids = np.empty(len(beams)), np.empty(len(beams), dtype=np.int32)
                 self._multi_ray(
-                    self.model, self.data, self._pnt, self._vec[beams].reshape(-1), self._groups, False,
+                    self.model, self.data, self._pnt, self._vec[beams].reshape(-1), self._groups, True,
                     self.body_id, ids, dist, None, len(beams), self.config.max_range,
                 )
                 ranges[beams] = dist
