@@ -4,8 +4,9 @@
 
 Plays ``--cases`` test cases (seeds 1000...) of a scenario family with the
 perception pipeline (LiDAR, detector, tracker, AMCL-like pose error) and
-ORCA as the robot's policy, once with ``map_filter_distance`` 0 (off) and
-once with the default, and prints the tracking totals pooled over the
+ORCA as the robot's policy, once with the map filter off, once with its
+fixed distance alone and once with the default (the distance plus a part
+growing with range, for the pose estimate's heading error), and prints the tracking totals pooled over the
 episodes: false tracks (tracks matched to no human, summed over control
 steps), false tracks per step, recall and position RMSE.
 """
@@ -22,10 +23,10 @@ from mjcrowd.perception.metrics import TOTALS, summarise
 from mjcrowd.policies import make_policy
 
 
-def pooled(family: str, world: str, cases: int, filter_distance: float) -> dict:
+def pooled(family: str, world: str, cases: int, filter_distance: float, per_metre: float) -> dict:
     base = PerceptionConfig()
-    perception = dataclasses.replace(base, detection=dataclasses.replace(base.detection,
-                                                                         map_filter_distance=filter_distance))
+    perception = dataclasses.replace(base, detection=dataclasses.replace(
+        base.detection, map_filter_distance=filter_distance, map_filter_per_metre=per_metre))
     env = CrowdNavEnv(scenario=family, world=world, n_humans=5, perception=perception)
     totals = dict.fromkeys(TOTALS, 0.0)
     try:
@@ -44,11 +45,13 @@ def main() -> None:
     parser.add_argument("--world", default="holonomic")
     parser.add_argument("--cases", type=int, default=10)
     args = parser.parse_args()
-    default = PerceptionConfig().detection.map_filter_distance
+    detection = PerceptionConfig().detection
+    fixed, per_metre = detection.map_filter_distance, detection.map_filter_per_metre
     print(f"{args.family}, {args.world} world, ORCA robot, 5 humans, {args.cases} test cases")
-    for label, distance in (("no filter", 0.0), (f"filter {default:g} m", default)):
-        s = pooled(args.family, args.world, args.cases, distance)
-        print(f"  {label:>14}: false tracks {s['false_tracks']:.0f} ({s['false_tracks'] / s['steps']:.2f} per step, "
+    for label, distance, slope in (("no filter", 0.0, 0.0), (f"{fixed:g} m", fixed, 0.0),
+                                   (f"{fixed:g} m + {per_metre:g}/m (default)", fixed, per_metre)):
+        s = pooled(args.family, args.world, args.cases, distance, slope)
+        print(f"  {label:>26}: false tracks {s['false_tracks']:.0f} ({s['false_tracks'] / s['steps']:.2f} per step, "
               f"{s['steps']:.0f} steps), recall {s['recall']:.3f}, position RMSE {s['position_rmse']:.3f} m")
 
 

@@ -161,29 +161,28 @@ class ObstacleMap:
         """Smallest surface distance of a point moving straight from ``start``
         to ``end`` (2,): the segment–segment distance to every capsule's axis,
         less its radius (zero distance where the motion crosses an axis)."""
-        if not len(self):
-            return math.inf
-        p, q = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
-        a, b = self._a, self._b
-        ends = np.stack([p, q])
-        d = np.minimum(_point_segment_distance(ends, a, b).min(axis=0),
-                       _point_segment_distance(np.concatenate([a, b]), p[None], q[None]).reshape(2, -1).min(axis=0))
-        # A proper crossing of the motion and an axis: opposite sides both ways.
-        pq, ab = q - p, b - a
-        side_a, side_b = _cross(pq, a - p), _cross(pq, b - p)
-        side_p, side_q = _cross(ab, p - a), _cross(ab, q - a)
-        crossing = (side_a * side_b < 0.0) & (side_p * side_q < 0.0)
-        d = np.where(crossing, 0.0, d)
-        return float((d - self._r).min())
+        return self.swept_clearance_path(np.stack([np.asarray(start, dtype=float), np.asarray(end, dtype=float)]))
 
     def swept_clearance_path(self, path) -> float:
-        """The smallest ``swept_clearance`` over a polyline (T, 2) of straight pieces."""
-        path = np.asarray(path, dtype=float)
+        """The smallest ``swept_clearance`` over a polyline (T, 2) of straight
+        pieces (a step's ticks), all pieces against all capsules at once."""
+        path = np.asarray(path, dtype=float).reshape(-1, 2)
         if not len(self):
             return math.inf
         if len(path) < 2:
             return float(self.clearance(path).min())
-        return min(self.swept_clearance(path[i], path[i + 1]) for i in range(len(path) - 1))
+        a, b, r = self._a, self._b, self._r
+        p, q = path[:-1], path[1:]  # (S, 2) pieces
+        # Segment–segment distance: the smallest end-to-other-segment distance,
+        # or zero where the two cross properly (opposite sides both ways).
+        d = np.minimum(_point_segment_distance(path, a, b).min(axis=0),  # (K,)
+                       _point_segment_distance(np.concatenate([a, b]), p, q).reshape(2, len(a), -1)
+                       .min(axis=(0, 2)))
+        pq, ab = (q - p)[:, None, :], (b - a)[None, :, :]  # (S, 1, 2), (1, K, 2)
+        side_a, side_b = _cross(pq, a[None] - p[:, None]), _cross(pq, b[None] - p[:, None])
+        side_p, side_q = _cross(ab, p[:, None] - a[None]), _cross(ab, q[:, None] - a[None])
+        crossing = ((side_a * side_b < 0.0) & (side_p * side_q < 0.0)).any(axis=0)  # (K,)
+        return float((np.where(crossing, 0.0, d) - r).min())
 
     def ray_ranges(self, origin, directions: np.ndarray) -> np.ndarray:
         """(B,) distance along each unit direction (B, 2) from ``origin`` to the

@@ -340,6 +340,8 @@ class Sensing:
         points = beam_points(ranges, origin, heading, lidar)
         self._last_scan = (origin, heading, points)
         # The map's walls are not people: their hits never reach the clusterer.
-        points = drop_map_hits(points, self._obstacles, self.detection_config.map_filter_distance)
+        detection = self.detection_config
+        points = drop_map_hits(points, self._obstacles, detection.map_filter_distance, origin,
+                               detection.map_filter_per_metre)
         found = detect(points, origin, self.detection_config)
         return self.tracker.step(found.centres)

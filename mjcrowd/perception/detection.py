@@ -46,6 +46,10 @@ class DetectionConfig:
     # Wider than the pose error's 5 cm per axis plus 0.03 rad at a few metres,
     # narrower than a human (0.3 m), whose hits against a wall partly survive.
     map_filter_distance: float = 0.25
+    # m per m of range added to it: the pose estimate's heading error turns
+    # the whole scan, moving a wall hit at range ρ sideways by ~ρ·δθ; 0.03 is
+    # AMCL_HEADING_SIGMA (rad) in metres per metre (benchmarks/wall_false_tracks.py).
+    map_filter_per_metre: float = 0.03
 
     def __post_init__(self) -> None:
         choice("detection method", self.method, METHODS)
@@ -53,8 +57,10 @@ class DetectionConfig:
         at_least("min_points", self.min_points, 1)
         positive("dbscan_eps", self.dbscan_eps)
         positive("human_radius", self.human_radius)
-        if not (isinstance(self.map_filter_distance, (int, float)) and self.map_filter_distance >= 0.0):
-            raise ValueError(f"map_filter_distance must be >= 0 m, got {self.map_filter_distance!r}")
+        for name in ("map_filter_distance", "map_filter_per_metre"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < float("inf"):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,14 +160,19 @@ def cluster_centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, 
     return Detections(centres, half_widths, counts)
 
 
-def drop_map_hits(points: np.ndarray, obstacles, distance: float) -> np.ndarray:
-    """``points`` (n_beams, 2) with the hits within ``distance`` of a known
-    obstacle (an ``ObstacleMap``) turned into misses (NaN), beam order kept."""
-    if distance <= 0.0 or obstacles is None or not len(obstacles):
+def drop_map_hits(points: np.ndarray, obstacles, distance: float, origin=None, per_metre: float = 0.0) -> np.ndarray:
+    """``points`` (n_beams, 2) with the hits within ``distance`` (plus
+    ``per_metre`` times their range from ``origin``) of a known obstacle (an
+    ``ObstacleMap``) turned into misses (NaN), beam order kept."""
+    if (distance <= 0.0 and per_metre <= 0.0) or obstacles is None or not len(obstacles):
         return points
     hit = ~np.isnan(points[:, 0])
     near = np.zeros(len(points), dtype=bool)
-    near[hit] = obstacles.clearance(points[hit]) < distance
+    tolerance = distance
+    if per_metre > 0.0:
+        offset = points[hit] - np.asarray(origin, dtype=float)
+        tolerance = distance + per_metre * np.hypot(offset[:, 0], offset[:, 1])
+    near[hit] = obstacles.clearance(points[hit]) < tolerance
     if near.any():
         points = points.copy()
         points[near] = np.nan
