@@ -343,23 +343,10 @@ class EnvConfig:
         _non_negative("observation_delay", self.observation_delay)
         self._check_bounds()
         whole_periods(self.observation_delay, self.scan_period, "observation_delay")
-        # Builds (and so validates) the scenario part now, not at first reset;
-        # a family's file is read and checked here too.
-        scenario = self.scenario_config()
-        if scenario.is_family:
-            from mjcrowd.scenes import load_family  # reads files: only for families
-
-            load_family(scenario.family_source).check_crowd(self.n_humans)
-
-    @property
-    def obstacle_slots(self) -> int:
-        """Rows of the observation's ``obstacles``: the family's capsules (0 for CrowdNav's)."""
-        scenario = self.scenario_config()
-        if not scenario.is_family:
-            return 0
-        from mjcrowd.scenes import load_family
-
-        return load_family(scenario.family_source).obstacle_slots
+        # Builds (and so validates) the scenario part now, not at first reset.
+        # (A family's file is read and checked by mjcrowd.scenes.check_config,
+        # which the env and the runners call: the scenes import this module.)
+        self.scenario_config()
 
     def _check_world(self) -> None:
         if self.world in WORLDS:

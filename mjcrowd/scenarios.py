@@ -15,7 +15,7 @@ import threading
 
 import numpy as np
 
-from mjcrowd.config import CROWDNAV_SCENARIOS, DISCOMFORT_DIST, OBSERVATION_BOUND, AgentConfig, ScenarioConfig
+from mjcrowd.config import DISCOMFORT_DIST, OBSERVATION_BOUND, AgentConfig, ScenarioConfig
 from mjcrowd.obstacles import ObstacleMap, obstacle_map
 
 
@@ -191,10 +191,9 @@ def make_scenario(
     """The case drawn from ``seed``; raises ValueError when the crowd cannot be placed."""
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    if config.scenario_file or config.name not in CROWDNAV_SCENARIOS:
-        from mjcrowd.scenes import draw_case, load_family  # the families' files and their draws
-
-        return draw_case(load_family(config.family_source), int(seed), config.n_humans, robot, human)
+    if config.is_family:
+        raise ValueError(f"{config.family_source!r} is a scenario family: draw its cases with "
+                         "mjcrowd.scenes.make_case (CrowdNav's generators are circle_crossing and square_crossing)")
     rng = _case_stream(int(seed))
     robot_start, robot_goal = _robot_start_goal(config)
     placed = _Placed(robot_start, robot_goal, robot.radius)

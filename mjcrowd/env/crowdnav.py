@@ -17,7 +17,8 @@ from mjcrowd.geometry import distance
 from mjcrowd.env.routes import HumanRoutes
 from mjcrowd.humans.base import crowd_rng, has_tick_hook, make_crowd
 from mjcrowd.obstacles import CAPSULE_SIZE
-from mjcrowd.scenarios import Scenario, make_scenario
+from mjcrowd.scenarios import Scenario
+from mjcrowd.scenes import check_config, make_case, obstacle_slots
 from mjcrowd.worlds import make_world
 
 
@@ -67,7 +68,7 @@ class CrowdNavEnv(gym.Env):
       ``mjcrowd.obstacles``); the robot knows them as it knows its map, so
       they are exact, undelayed, with or without perception;
     - ``obstacles_mask``: (K,) bool, True where a row holds an obstacle. K is
-      the scenario family's number of capsules (``EnvConfig.obstacle_slots``).
+      the scenario family's number of capsules (``mjcrowd.scenes.obstacle_slots``).
       Both entries exist only where K > 0: CrowdNav's families have none,
       and their observations are exactly what they were.
     A history vector is [P_{t-1}x, P_{t-1}y, V_t x, V_t y, r, P_t x, P_t y]
@@ -157,6 +158,7 @@ class CrowdNavEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, render_camera: str = "top_down",
                  render_width: int = 640, render_height: int = 480, **kwargs) -> None:
         self.config = config = EnvConfig(**kwargs)
+        check_config(config)  # a scenario family's file, read and checked now
         self._scenario_config = config.scenario_config()
         n, h = config.n_humans, config.history_len
         bound = config.max_step_length
@@ -172,7 +174,7 @@ class CrowdNavEnv(gym.Env):
                 "heading": spaces.Box(-np.pi, np.pi, (1,), np.float64),
             }
         )
-        self._obstacle_slots = k = config.obstacle_slots
+        self._obstacle_slots = k = obstacle_slots(config)
         if k:  # only where there are walls: CrowdNav's observations stay what they were, byte for byte
             self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
             self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
@@ -212,7 +214,7 @@ class CrowdNavEnv(gym.Env):
         else:
             case_seed = int(self.np_random.integers(SPLIT_SEED_START["train"], MAX_CASE_SEED))
         config = self.config
-        return self._start(make_scenario(case_seed, self._scenario_config, config.robot, config.human))
+        return self._start(make_case(case_seed, self._scenario_config, config.robot, config.human))
 
     def _start(self, scenario: Scenario):
         self.scenario = scenario

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from mjcrowd.scenes import check_config
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.config import MAX_CASE_SEED, SPLIT_SEED_START, SPLIT_SIZE, EnvConfig
 from mjcrowd.evaluation import run_dir
@@ -51,7 +52,7 @@ class EvalSpec:
     def check(self) -> None:
         """Fail on a bad config or policy name now, not inside a worker or
         after an output directory was made."""
-        EnvConfig(**self.env_kwargs)
+        check_config(EnvConfig(**self.env_kwargs))  # a scenario file's errors too
         make_policy(self.policy, **self.policy_kwargs)
 
 

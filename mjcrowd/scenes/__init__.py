@@ -1,5 +1,11 @@
 """Scenario files (TOML): a family of cases with walls, regions and a crowd.
 
+``make_case(seed, scenario_config, robot, human)`` is the one entry for a
+case: CrowdNav's generators (``mjcrowd.scenarios.make_scenario``) for
+``circle_crossing``/``square_crossing``, a family's draw otherwise.
+``check_config(env_config)`` reads and checks an ``EnvConfig``'s family and
+``obstacle_slots(env_config)`` gives its observation's obstacle rows.
+
 ``load_family(name_or_path)`` reads a shipped family (``corridor``,
 ``doorway``, ``intersection``, ``parallel``, ``groups``: the ``*.toml`` next
 to this module, package data) or a user's file, checks it and returns a
@@ -16,7 +22,8 @@ import math
 import tomllib
 from pathlib import Path
 
-from mjcrowd.config import SCENE_FAMILIES, AgentConfig
+from mjcrowd.config import SCENE_FAMILIES, AgentConfig, ScenarioConfig
+from mjcrowd.scenarios import Scenario, make_scenario
 from mjcrowd.obstacles import WALL_THICKNESS, ObstacleMap, Polygon, Segment
 from mjcrowd.scenes.family import (WALL_CLEARANCE, Family, Flow, Groups, Pillar, Region, draw_case,
                                    draw_obstacles)
@@ -201,4 +208,27 @@ def load_family(name_or_path: str) -> Family:
     return _load(path.resolve(), path.stat().st_mtime)
 
 
-__all__ = ["SCENES_DIR", "Family", "ScenarioFileError", "draw_case", "family_path", "load_family", "parse_family"]
+def make_case(seed: int, config: ScenarioConfig, robot: AgentConfig = AgentConfig(),
+              human: AgentConfig = AgentConfig()) -> Scenario:
+    """The case of ``seed`` in the scenario ``config`` names (a ``ScenarioConfig``)."""
+    if not config.is_family:
+        return make_scenario(seed, config, robot, human)
+    return draw_case(load_family(config.family_source), seed, config.n_humans, robot, human)
+
+
+def check_config(env_config) -> None:
+    """An ``EnvConfig``'s family reads, checks and fits its crowd (nothing to do for CrowdNav's)."""
+    scenario = env_config.scenario_config()
+    if scenario.is_family:
+        load_family(scenario.family_source).check_crowd(env_config.n_humans)
+
+
+def obstacle_slots(env_config) -> int:
+    """Rows of the observation's ``obstacles`` (and MuJoCo's obstacle pool):
+    the family's capsules, 0 in CrowdNav's families."""
+    scenario = env_config.scenario_config()
+    return load_family(scenario.family_source).obstacle_slots if scenario.is_family else 0
+
+
+__all__ = ["SCENES_DIR", "Family", "ScenarioFileError", "check_config", "draw_case", "family_path", "load_family",
+           "make_case", "obstacle_slots", "parse_family"]

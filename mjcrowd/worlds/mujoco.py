@@ -81,6 +81,7 @@ import numpy as np
 
 from mjcrowd.geometry import yaw_from_quat
 from mjcrowd.scenarios import Scenario
+from mjcrowd.scenes import obstacle_slots
 from mjcrowd.worlds.base import StepReport, World, WorldState
 from mjcrowd.worlds.delay import actuation_delay_ticks, tracked_points
 from mjcrowd.worlds.randomisation import NominalPhysics, domain_randomize, randomisation_rng
@@ -122,7 +123,7 @@ class MujocoWorld(World):
         self.dt = float(config.dt)
         self.n_humans = n = config.n_humans
         self.robot = robot = config.robot_spec
-        self.scene = scene = CrowdScene(n, robot, config.obstacle_slots)
+        self.scene = scene = CrowdScene(n, robot, obstacle_slots(config))
         self.model, self.data = scene.model, scene.data
         self.camera_names = scene.camera_names
         self.top_down_camera = scene.top_down_camera

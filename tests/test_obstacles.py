@@ -1,0 +1,163 @@
+"""Static obstacles: their geometry, collisions in every world, ORCA and the observation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mjcrowd.env.crowdnav import CrowdNavEnv
+from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.obstacles import Circle, ObstacleMap, Polygon, Segment
+from mjcrowd.policies import make_policy
+from mjcrowd.scenarios import Scenario, circle_crossing
+
+WALL = Segment((-5.0, 0.0), (5.0, 0.0), thickness=0.1)
+
+
+def test_swept_check_catches_a_step_that_jumps_over_a_thin_wall():
+    walls = ObstacleMap((WALL,))
+    # Neither end is near the wall; the motion crosses it.
+    assert walls.clearance([(0.0, -0.5), (0.0, 0.5)]).min() == pytest.approx(0.45)
+    assert walls.swept_clearance((0.0, -0.5), (0.0, 0.5)) == pytest.approx(-0.05)
+    assert walls.swept_clearance((0.0, -1.0), (0.0, -0.5)) == pytest.approx(0.45)
+    # Past the wall's end: the gap to its rounded cap.
+    assert walls.swept_clearance((6.0, -1.0), (6.0, 1.0)) == pytest.approx(0.95)
+    pillar = ObstacleMap((Circle((1.0, 1.0), 0.5),))
+    assert pillar.swept_clearance((-1.0, 1.0), (3.0, 1.0)) == pytest.approx(-0.5)
+    assert ObstacleMap(()).swept_clearance((0, 0), (1, 1)) == math.inf
+
+
+def test_ray_ranges_are_exact_on_walls_and_pillars():
+    walls = ObstacleMap((WALL, Circle((0.0, -3.0), 0.5)))
+    directions = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [math.sqrt(0.5), math.sqrt(0.5)]])
+    ranges = walls.ray_ranges((0.0, -1.0), directions)
+    np.testing.assert_allclose(ranges[:2], [0.95, 1.5])  # the wall's face, the pillar's
+    assert ranges[2] == math.inf
+    assert ranges[3] == pytest.approx(0.95 * math.sqrt(2.0))
+
+
+def test_rvo_polygons_are_counter_clockwise_and_cover_the_capsules():
+    walls = ObstacleMap((WALL, Circle((2.0, 2.0), 0.3), Polygon(((0, 0), (0, 1), (1, 1)))))
+    for polygon in walls.rvo_polygons():
+        p = np.array(polygon)
+        area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+        assert area > 0.0
+    rectangle = np.array(walls.rvo_polygons()[0])
+    assert rectangle[:, 0].min() == pytest.approx(-5.05) and rectangle[:, 1].max() == pytest.approx(0.05)
+
+
+def test_crowdnav_cases_carry_no_obstacles():
+    scenario = circle_crossing(1000, 5)
+    assert scenario.obstacles == () and len(scenario.obstacle_map) == 0
+
+
+def _through_the_wall(world: str) -> dict:
+    env = CrowdNavEnv(world=world, scenario="doorway", n_humans=5)
+    # The robot drives straight north at x = -3, where the doorway's wall is solid.
+    scenario = Scenario.from_positions((-3.0, -3.0), (-3.0, 3.0), [(5, -5), (5.5, -4), (5, 4), (5.5, 5), (-5, 5)],
+                                       obstacles=_doorway_walls())
+    observation, _ = env.reset(options={"scenario": scenario})
+    straight = make_policy("straight")
+    try:
+        for _ in range(40):
+            observation, _, terminated, truncated, info = env.step(straight.act(observation))
+            if terminated or truncated:
+                return info
+    finally:
+        env.close()
+    return info
+
+
+def _doorway_walls():
+    from mjcrowd.scenes import draw_case, load_family
+
+    return draw_case(load_family("doorway"), 1000, 5).obstacles
+
+
+@pytest.mark.parametrize("world", ["holonomic", "unicycle", "mujoco"])
+def test_a_straight_robot_into_a_wall_is_an_obstacle_collision(world):
+    info = _through_the_wall(world)
+    assert info["event"] == "collision"
+    assert info["collision_with"] == "obstacle"
+    assert not info["disc_collision"] and not info["contact"]  # no human involved
+    assert info["obstacle_gap"] < 0.05
+
+
+def test_mujoco_wall_stops_the_robot_by_contact():
+    """The pool's geoms are real walls: with the disc rule off, contact ends it."""
+    env = CrowdNavEnv(world="mujoco", scenario="doorway", n_humans=5, collision_source="contact")
+    scenario = Scenario.from_positions((-3.0, -2.0), (-3.0, 3.0), [(5, -5), (5.5, -4), (5, 4), (5.5, 5), (-5, 5)],
+                                       obstacles=_doorway_walls())
+    observation, _ = env.reset(options={"scenario": scenario})
+    straight = make_policy("straight")
+    for _ in range(40):
+        observation, _, terminated, _, info = env.step(straight.act(observation))
+        if terminated:
+            break
+    assert info["collision_with"] == "obstacle"
+    # The chassis touched the wall's face (y = -0.05), within its half-length.
+    assert -0.5 < env.unwrapped.world.state.robot_position[1] < -0.2
+    env.close()
+
+
+def test_no_obstacles_means_no_obstacle_entries_and_no_collisions_with_them():
+    env = CrowdNavEnv()
+    observation, info = env.reset(seed=1000)
+    assert "obstacles" not in observation and "obstacles" not in env.observation_space.spaces
+    assert info["obstacle_gap"] == math.inf and info["collision_with"] is None
+    env.close()
+
+
+def test_the_observation_carries_the_obstacles_in_its_space():
+    env = CrowdNavEnv(scenario="intersection")
+    observation, _ = env.reset(seed=1000)
+    assert observation["obstacles"].shape == (8, 5)
+    assert observation["obstacles_mask"].all()
+    assert env.observation_space.contains(observation)
+    np.testing.assert_array_equal(observation["obstacles"], env.unwrapped.scenario.obstacle_map.capsules)
+    env.close()
+
+
+def test_orca_humans_never_walk_into_the_doorway_wall():
+    env = CrowdNavEnv(scenario="doorway", n_humans=10)
+    walls = None
+    for seed in (1000, 1001):
+        observation, _ = env.reset(seed=seed)
+        walls = env.unwrapped.scenario.obstacle_map
+        policy = make_policy("orca")
+        passed = 0
+        while True:
+            observation, _, terminated, truncated, _ = env.step(policy.act(observation))
+            humans = env.unwrapped.world.state.human_positions
+            assert walls.clearance(humans).min() > 0.3 - 0.02  # a human's disc stays outside
+            passed = max(passed, int((np.sign(humans[:, 1]) != np.sign(env.unwrapped.scenario.human_starts[:, 1])).sum()))
+            if terminated or truncated:
+                break
+        assert passed >= 1  # and they do get through the door
+    env.close()
+
+
+def test_the_orca_robot_reads_walls_from_the_observation():
+    """Straight at a wall with no human near: ORCA with the map does not hit it."""
+    env = CrowdNavEnv(scenario="doorway", n_humans=5)
+    scenario = Scenario.from_positions((-3.0, -3.0), (-3.0, 3.0), [(5, -5), (5.5, -4), (5, 4), (5.5, 5), (-5, 5)],
+                                       obstacles=_doorway_walls())
+    observation, _ = env.reset(options={"scenario": scenario})
+    policy = make_policy("orca")
+    for _ in range(60):
+        observation, _, terminated, truncated, info = env.step(policy.act(observation))
+        if terminated or truncated:
+            break
+    assert info["collision_with"] is None
+    assert env.unwrapped.world.state.robot_position[1] < -0.3
+    env.close()
+
+
+def test_episode_records_say_what_was_hit_and_old_rows_still_load():
+    row = EpisodeRecord(0, 1000, "collision", 1.0, 4, 0, 0.0, 0.1, 1.0, 0, -0.4, [[0, 0]],
+                        collision_with="obstacle").to_json()
+    assert row["collision_with"] == "obstacle"
+    old = dict(row)
+    del old["collision_with"]
+    assert EpisodeRecord.from_json(old).collision_with is None
+    assert "collision_with" not in EpisodeRecord.from_json(old).to_json()
