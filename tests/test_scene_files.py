@@ -93,9 +93,14 @@ def test_scenario_file_plays_in_the_env(tmp_path):
         CrowdNavEnv(scenario_file=str(tmp_path / "missing.toml"))
 
 
-def test_groups_need_room_for_a_walker_per_flow():
-    with pytest.raises(ValueError, match="needs at least 10 humans"):
-        CrowdNavEnv(scenario="groups", n_humans=5)
+def test_groups_stand_what_the_crowd_leaves_after_a_walker_per_flow():
+    family = load_family("groups")
+    small = draw_case(family, 1000, 4)  # 2 flows: one group of 2
+    assert (small.human_goals == small.human_starts).all(axis=1).sum() == 2
+    large = draw_case(family, 1000, 10)
+    assert 4 <= (large.human_goals == large.human_starts).all(axis=1).sum() <= 8
+    with pytest.raises(ValueError, match="needs at least 4 humans"):
+        CrowdNavEnv(scenario="groups", n_humans=3)
 
 
 def test_cli_plays_a_shipped_family_and_a_file(tmp_path, capsys):

@@ -76,8 +76,11 @@ class Pillar:
 
 @dataclasses.dataclass(frozen=True)
 class Groups:
-    """``count`` standing groups of ``size`` (min, max) people each, centred
-    in ``region``, members on a ring of ``spacing`` (m) around the centre."""
+    """Up to ``count`` standing groups of ``size`` (min, max) people each,
+    centred in ``region``, members on a ring of ``spacing`` (m) around the
+    centre. A small crowd stands fewer: the groups take at most the humans
+    left over after one walker per flow, and a group that would have fewer
+    than ``size[0]`` people is left out."""
 
     count: int
     size: tuple[int, int]
@@ -117,12 +120,12 @@ class Family:
         return capsule_count(self.walls) + len(self.pillars)
 
     def check_crowd(self, n_humans: int) -> None:
-        """A crowd of ``n_humans`` fits: the groups' members leave a walker for each flow."""
-        if self.groups is not None and n_humans < self.groups.most + len(self.flows):
+        """A crowd of ``n_humans`` fits: one walker per flow (and one smallest group)."""
+        least = len(self.flows) + (self.groups.size[0] if self.groups is not None else 0)
+        if n_humans < least:
             raise ValueError(
-                f"scenario family {self.name!r} ({self.source}) stands up to {self.groups.most} people in groups and "
-                f"has {len(self.flows)} flow(s): it needs at least {self.groups.most + len(self.flows)} humans, "
-                f"got {n_humans}")
+                f"scenario family {self.name!r} ({self.source}) has {len(self.flows)} flow(s)"
+                f"{' and standing groups' if self.groups else ''}: it needs at least {least} humans, got {n_humans}")
 
 
 def draw_obstacles(family: Family, seed: int) -> tuple:
@@ -165,6 +168,8 @@ def _group_members(placer: _Placer, groups: Groups, n_free: int, radius: float) 
     rng = placer.rng
     for index in range(groups.count):
         size = min(int(rng.integers(groups.size[0], groups.size[1] + 1)), n_free - len(members))
+        if size < groups.size[0]:  # no room left for another group
+            break
         for _ in range(MAX_DRAWS):
             centre = groups.region.sample(rng)
             turn = rng.uniform(0.0, 2.0 * math.pi)
@@ -195,7 +200,8 @@ def draw_case(family: Family, seed: int, n_humans: int, robot: AgentConfig = Age
     robot_goal = family.robot_goal.sample(placer.rng)
     if placer.obstacles.clearance(np.array([robot_goal]))[0] < robot.radius + WALL_CLEARANCE:
         raise ValueError(f"scenario family {family.name!r}: the robot's goal {robot_goal} lies in a wall")
-    standing = _group_members(placer, family.groups, n_humans, human.radius) if family.groups else []
+    walkers = len(family.flows)  # at least one per flow
+    standing = _group_members(placer, family.groups, n_humans - walkers, human.radius) if family.groups else []
     starts, goals, vias, speeds = list(standing), list(standing), [(math.nan, math.nan)] * len(standing), \
         [1.0] * len(standing)
     goal_placer = _Placer(family, placer.obstacles, placer.rng)
