@@ -161,3 +161,42 @@ def test_episode_records_say_what_was_hit_and_old_rows_still_load():
     del old["collision_with"]
     assert EpisodeRecord.from_json(old).collision_with is None
     assert "collision_with" not in EpisodeRecord.from_json(old).to_json()
+
+
+def test_mujoco_lidar_sees_the_placed_walls_as_the_exact_caster_does():
+    from mjcrowd.perception.lidar import LidarConfig, MujocoLidar, beam_directions
+    from mjcrowd.worlds.scene import CrowdScene
+
+    walls = _doorway_walls()
+    capsules = ObstacleMap(walls)
+    scene = CrowdScene(1, obstacle_slots=len(capsules))
+    scene.place_obstacles(capsules.capsules)
+    scene.reset((1.0, -1.0), 0.3, [(30.0, 30.0)])  # the one human far out of the way
+    config = LidarConfig(range_sigma=0.0, max_range=20.0)
+    culled = MujocoLidar(scene.model, scene.data, config, scene.robot_body_id).scan().copy()
+    full = MujocoLidar(scene.model, scene.data, config, scene.robot_body_id, cull=False).scan().copy()
+    np.testing.assert_array_equal(culled, full)
+    lidar = MujocoLidar(scene.model, scene.data, config, scene.robot_body_id)
+    lidar.scan()
+    exact = capsules.ray_ranges(lidar.origin, beam_directions(lidar.heading, config))
+    exact[exact > config.max_range] = np.inf
+    hit = np.isfinite(exact)
+    assert hit.sum() > 100 and (np.isfinite(culled) == hit).all()
+    np.testing.assert_allclose(culled[hit], exact[hit], atol=1e-6)
+
+
+def test_detection_drops_hits_on_the_map_but_keeps_a_human_beside_a_wall():
+    from mjcrowd.perception.detection import DetectionConfig, detect, drop_map_hits
+    from mjcrowd.perception.lidar import LidarConfig, beam_points, scan_discs
+
+    walls = ObstacleMap((Segment((-6.0, 1.4), (6.0, 1.4)), Segment((-6.0, -1.4), (6.0, -1.4))))
+    config = LidarConfig(range_sigma=0.0)
+    human = np.array([[2.0, 0.7]])  # 0.35 m from the wall's face
+    ranges = scan_discs(np.zeros(2), 0.0, human, np.array([0.3]), config, None, walls)
+    points = beam_points(ranges, np.zeros(2), 0.0, config)
+    detection = DetectionConfig()
+    assert len(detect(points, np.zeros(2), detection)) > 1  # the walls become "humans"
+    kept = drop_map_hits(points, walls, detection.map_filter_distance, np.zeros(2), detection.map_filter_per_metre)
+    found = detect(kept, np.zeros(2), detection)
+    assert len(found) == 1
+    np.testing.assert_allclose(found.centres[0], human[0], atol=0.1)

@@ -232,10 +232,8 @@ class MujocoLidar:
         bodies = model.geom_bodyid
         candidate = (bodies != self.body_id) & np.isin(model.geom_group, geom_groups)
         self._candidates = np.flatnonzero(candidate)
-        self._rbound = model.geom_rbound[self._candidates] * (1.0 + 1e-9) + 1e-9
         types = model.geom_type[self._candidates]
         self._round = np.isin(types, (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER))
-        self._radius = model.geom_size[self._candidates, 0] * (1.0 + 1e-9) + 1e-9
         # A zero rbound means unbounded (planes, height fields): no culling then.
         self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
 
@@ -275,7 +273,10 @@ class MujocoLidar:
         """Indices of the beams that may hit a candidate geom; None: all of them."""
         relative = self.data.geom_xpos[self._candidates] - self._pnt  # (C, 3)
         height = relative @ rotation[:, 2]  # above the scan plane
-        rbound = self._rbound
+        # Read at every scan: a scene's obstacle pool is resized at reset.
+        model = self.model
+        rbound = model.geom_rbound[self._candidates] * (1.0 + 1e-9) + 1e-9
+        radius = model.geom_size[self._candidates, 0] * (1.0 + 1e-9) + 1e-9
         cut = np.abs(height) < rbound
         if not cut.any():
             return np.empty(0, dtype=int)
@@ -288,7 +289,7 @@ class MujocoLidar:
             upright = self._round & (np.abs(cos_tilt) > 0.5)
             relative = relative.copy()
             relative[upright] -= axes[upright] * (height[upright] / cos_tilt[upright])[:, None]
-            reach[upright] = np.minimum(reach[upright], self._radius[upright] / np.abs(cos_tilt[upright]))
+            reach[upright] = np.minimum(reach[upright], radius[upright] / np.abs(cos_tilt[upright]))
         relative, reach = relative[cut], reach[cut]
         x, y = (relative @ rotation[:, :2]).T
         distance = np.hypot(x, y)

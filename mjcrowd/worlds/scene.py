@@ -24,16 +24,20 @@ Composed with ``dm_control.mjcf`` from the Menagerie-style assets
   they touch the robot and the humans, not the floor. ``place_obstacles``
   moves and sizes them at reset from the scenario's capsules; one contact
   sensor (``obstacle_contact``) counts the robot's contacts with them.
+  Each geom has a static body of its own, which the placement moves.
 
   Why a pool repositioned at reset rather than one compiled scene per
-  layout: a scene compiles in tens of milliseconds
-  (``benchmarks/obstacle_scene.py``) while repositioning costs microseconds,
-  and the world's ``model``/``data`` stay the same objects, which the
-  LiDAR, the renderer and the randomisation's nominal copy hold. Sizes are
-  model edits, so each placement also rewrites the geoms' bounding spheres
-  and boxes (``geom_rbound``/``geom_aabb``), and the scene turns MuJoCo's
-  midphase off (its per-body trees are built at compile time); the
-  broadphase then culls on the fresh bounds.
+  layout: composing and compiling a scene costs ~0.3 s of CPU
+  (``benchmarks/obstacle_scene.py``: 278 ms for the intersection's 8
+  capsules) while repositioning the pool costs ~0.4 ms, the same pool
+  serves every case of a family (random pillars included), and the
+  world's ``model``/``data`` stay the same objects, which the LiDAR, the
+  renderer and the randomisation's nominal copy hold. Sizes are model
+  edits, so each placement also rewrites the bounds MuJoCo compiled from
+  them: the geoms' bounding spheres and boxes (``geom_rbound``,
+  ``geom_aabb``) and their bodies' one-node trees (``bvh_aabb``, which
+  ``mj_multiRay`` culls with); the midphase is off in such a scene, so no
+  other compiled tree is consulted.
 
 The model is built once per world (N is fixed); ``CrowdScene.reset`` only
 restores the ``home`` keyframe (qpos/qvel/ctrl/act; it also clears time,
@@ -148,17 +152,22 @@ def obstacle_geom_names(slot: int) -> tuple[str, str, str]:
 
 
 def _add_obstacle_pool(arena, slots: int, robot_body) -> None:
-    body = arena.worldbody.add("body", name=OBSTACLES_BODY)
+    # One static body per geom, the geom at its origin: a placement moves the
+    # body, and the body's one-node bounding tree (bvh_aabb, which ray casts
+    # and collisions cull with) is the geom's box, rewritten with its size.
+    pool = arena.worldbody.add("body", name=OBSTACLES_BODY)
     common = dict(contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, group=OBSTACLE_GROUP,
                   rgba=OBSTACLE_RGBA, condim=3)
     half_height = 0.5 * WALL_HEIGHT
     for slot in range(slots):
         side, start, end = obstacle_geom_names(slot)
         # Placeholder sizes: place_obstacles sets the real ones at every reset.
-        body.add("geom", name=side, type="box", size=(0.5, 0.05, half_height), pos=(0, 0, -10), **common)
+        pool.add("body", name=side, pos=(0, 0, -10)).add(
+            "geom", name=side, type="box", size=(0.5, 0.05, half_height), **common)
         for name in (start, end):
-            body.add("geom", name=name, type="cylinder", size=(0.05, half_height), pos=(0, 0, -10), **common)
-    arena.sensor.add("contact", name=OBSTACLE_CONTACT_SENSOR, subtree1=robot_body, body2=body, data="found")
+            pool.add("body", name=name, pos=(0, 0, -10)).add(
+                "geom", name=name, type="cylinder", size=(0.05, half_height), **common)
+    arena.sensor.add("contact", name=OBSTACLE_CONTACT_SENSOR, subtree1=robot_body, subtree2=pool, data="found")
     # Sizes change at reset; the midphase's per-body trees would not follow.
     arena.option.flag.midphase = "disable"
 
@@ -351,11 +360,13 @@ class CrowdScene:
 
     def _set_geom(self, geom: int, pos, quat, size, half_box, active: bool) -> None:
         model = self.model
-        model.geom_pos[geom] = pos
-        model.geom_quat[geom] = quat
+        body = model.geom_bodyid[geom]
+        model.body_pos[body] = pos
+        model.body_quat[body] = quat
         model.geom_size[geom] = size
         # The bounds MuJoCo culls with (compiled once; kept true to the new size).
         model.geom_aabb[geom] = (0.0, 0.0, 0.0, *half_box)
+        model.bvh_aabb[model.body_bvhadr[body]] = (0.0, 0.0, 0.0, *half_box)
         model.geom_rbound[geom] = math.sqrt(sum(s * s for s in half_box)) if model.geom_type[geom] == \
             mujoco.mjtGeom.mjGEOM_BOX else math.hypot(size[0], size[1])
         model.geom_contype[geom] = OBSTACLE_CONTYPE if active else 0
