@@ -200,3 +200,25 @@ def test_detection_drops_hits_on_the_map_but_keeps_a_human_beside_a_wall():
     found = detect(kept, np.zeros(2), detection)
     assert len(found) == 1
     np.testing.assert_allclose(found.centres[0], human[0], atol=0.1)
+
+
+def test_figures_draw_the_walls_at_their_thickness(tmp_path):
+    from matplotlib.figure import Figure
+
+    from mjcrowd.viz.plots import OBSTACLE_COLOR, _draw_obstacles, plot_trajectory
+
+    walls = ObstacleMap((WALL, Circle((1.0, 2.0), 0.4)))
+    ax = Figure().add_subplot()
+    _draw_obstacles(ax, walls)
+    coloured = [p for p in ax.patches if p.get_facecolor()[:3] == pytest.approx(
+        tuple(int(OBSTACLE_COLOR[i:i + 2], 16) / 255 for i in (1, 3, 5)))]
+    assert len(coloured) == 4  # the wall's two caps and side, the pillar
+    side = next(p for p in coloured if hasattr(p, "get_xy"))
+    assert np.ptp(side.get_xy()[:, 1]) == pytest.approx(0.1)
+    env = CrowdNavEnv(scenario="doorway")
+    trajectory = []
+    from mjcrowd.evaluation.rollout import run_episode
+
+    run_episode(env, make_policy("straight"), 1000, trajectory=trajectory)
+    assert plot_trajectory(trajectory, tmp_path / "t.png", obstacles=env.unwrapped.scenario.obstacle_map).is_file()
+    env.close()

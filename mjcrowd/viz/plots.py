@@ -31,6 +31,7 @@ from matplotlib.colors import Normalize, to_hex
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
+from matplotlib.patches import Polygon as MplPolygon
 
 from mjcrowd.config import DISCOMFORT_DIST
 from mjcrowd.palette import HUMAN_COLOURS
@@ -79,8 +80,34 @@ def _limits(points: np.ndarray, margin: float) -> tuple[tuple[float, float], tup
     return (float(low[0]), float(high[0])), (float(low[1]), float(high[1]))
 
 
-def _draw_trajectory(ax, states, goal, mark_every, time_labels, human_labels) -> np.ndarray:
-    """Draw one episode on ``ax``; returns all plotted points (for limits)."""
+OBSTACLE_COLOR = "#8c857b"  # the MuJoCo scene's wall colour (worlds.scene.OBSTACLE_RGBA), a shade darker
+
+
+def _capsules(obstacles) -> np.ndarray:
+    """(K, 5) capsule rows from an ``ObstacleMap``, a capsule array or None."""
+    if obstacles is None:
+        return np.zeros((0, 5))
+    return np.asarray(getattr(obstacles, "capsules", obstacles), dtype=float).reshape(-1, 5)
+
+
+def _draw_obstacles(ax, obstacles) -> np.ndarray:
+    """The walls and pillars as filled capsules (their true thickness);
+    returns their end points (for limits)."""
+    capsules = _capsules(obstacles)
+    style = dict(facecolor=OBSTACLE_COLOR, edgecolor="none", zorder=1)
+    for x1, y1, x2, y2, r in capsules.tolist():
+        length = math.hypot(x2 - x1, y2 - y1)
+        for centre in ((x1, y1), (x2, y2)) if length else ((x1, y1),):
+            ax.add_patch(Circle(centre, r, **style))
+        if length:
+            nx, ny = -(y2 - y1) / length * r, (x2 - x1) / length * r
+            ax.add_patch(MplPolygon([(x1 + nx, y1 + ny), (x2 + nx, y2 + ny), (x2 - nx, y2 - ny), (x1 - nx, y1 - ny)],
+                                    closed=True, **style))
+    return capsules[:, :4].reshape(-1, 2)
+
+
+def _draw_trajectory(ax, states, goal, mark_every, time_labels, human_labels, obstacles=None) -> np.ndarray:
+    """Draw one episode on ``ax`` (over its ``obstacles``); returns all plotted points (for limits)."""
     times = np.array([s.time for s in states])
     robot = np.array([s.robot_position for s in states], dtype=float)
     humans = np.array([s.human_positions for s in states], dtype=float).reshape(len(states), -1, 2)
@@ -108,7 +135,7 @@ def _draw_trajectory(ax, states, goal, mark_every, time_labels, human_labels) ->
     if time_labels in ("all", "robot"):
         for k in _spread(robot, marks, robot_r):
             _time_text(ax, robot[k], robot_r, times[k], "black")
-    points = [robot, humans.reshape(-1, 2)]
+    points = [robot, humans.reshape(-1, 2), _draw_obstacles(ax, obstacles)]
     if goal is not None:
         goal = np.asarray(goal, dtype=float)
         ax.plot(*goal, marker="*", color=GOAL_COLOR, markersize=16, markeredgecolor="black",
@@ -155,6 +182,7 @@ def plot_trajectory(
     time_labels: str = "robot",
     human_labels: bool = True,
     margin: float = 0.8,
+    obstacles=None,
 ) -> Path:
     """One episode's paths (Fig. 4 style) as a PNG.
 
@@ -164,12 +192,15 @@ def plot_trajectory(
     discs (None: start and end only). ``time_labels``: "robot" (times next to
     the robot's discs), "all" (every disc, as CrowdNav) or "none".
     ``human_labels`` writes each human's index in its start disc.
+    ``obstacles``: the scenario's walls and pillars
+    (``env.unwrapped.scenario.obstacle_map``, or its (K, 5) capsules), drawn
+    under the paths at their true thickness.
     """
     _check_time_labels(time_labels)
     states = _states(trajectory)
     fig = Figure(figsize=(5.0, 5.0))
     ax = fig.add_subplot()
-    points = _draw_trajectory(ax, states, goal, mark_every, time_labels, human_labels)
+    points = _draw_trajectory(ax, states, goal, mark_every, time_labels, human_labels, obstacles)
     xlim, ylim = _limits(points, margin)
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -190,12 +221,14 @@ def plot_trajectory_panels(
     human_labels: bool = True,
     margin: float = 0.8,
     title: str | None = None,
+    obstacles=None,
 ) -> Path:
     """Several policies on the same case, one panel each, same axes limits.
 
     ``trajectories``: {panel label: trajectory} (or (label, trajectory)
     pairs), e.g. {"ORCA": traj_a, "SH-SACGNN": traj_b}. Labels are used as
-    panel titles; put outcome and time in them if wanted.
+    panel titles; put outcome and time in them if wanted. ``obstacles`` as
+    in ``plot_trajectory`` (the same case: the same walls in every panel).
     """
     _check_time_labels(time_labels)
     items = list(trajectories.items()) if isinstance(trajectories, Mapping) else list(trajectories)
@@ -208,7 +241,8 @@ def plot_trajectory_panels(
     axes = fig.subplots(nrows, ncols, squeeze=False)
     all_points = []
     for ax, (label, trajectory) in zip(axes.flat, items):
-        all_points.append(_draw_trajectory(ax, _states(trajectory), goal, mark_every, time_labels, human_labels))
+        all_points.append(_draw_trajectory(ax, _states(trajectory), goal, mark_every, time_labels, human_labels,
+                                           obstacles))
         ax.set_title(label, fontsize=10)
     xlim, ylim = _limits(np.vstack(all_points), margin)
     for index, ax in enumerate(axes.flat):
@@ -260,6 +294,7 @@ def plot_attention(
     title: str | None = None,
     cmap: str = "Reds",
     margin: float = 0.8,
+    obstacles=None,
 ) -> Path:
     """The robot's attention over the agents at one step (Fig. 5) as a PNG.
 
@@ -269,6 +304,7 @@ def plot_attention(
     disc, the larger its weight; every weight is written next to its agent
     and listed in the upper-left corner. ``future``: WorldStates of the next
     steps (e.g. the trajectory after this step), drawn dashed.
+    ``obstacles``: walls and pillars, as in ``plot_trajectory``.
     """
     humans = np.asarray(state.human_positions, dtype=float).reshape(-1, 2)
     weights = np.asarray(weights, dtype=float).reshape(-1)
@@ -281,6 +317,7 @@ def plot_attention(
     ax = fig.add_subplot()
     faces = [colormap.to_rgba(w) for w in weights[1:]]
     _draw_agents(ax, state, face_colors=faces)
+    _draw_obstacles(ax, obstacles)  # not in the limits: the view is the agents'
     points = [humans, np.asarray(state.robot_position, dtype=float)[None]]
     if future:
         path_states = [state, *_states(future)]
@@ -329,6 +366,7 @@ def plot_sampled_points(
     reach: float | None = None,
     view_radius: float = 1.5,
     title: str | None = None,
+    obstacles=None,
 ) -> Path:
     """The m sampled next position points and their selection Q-values
     (Fig. 6) as a PNG.
@@ -339,6 +377,7 @@ def plot_sampled_points(
     are numbered 1..m as in the paper. ``state`` (WorldState) adds the humans
     with their velocities and 0.2 m discomfort rings; ``reach`` (v_pref·Δt)
     draws the reachable circle. The view spans ``view_radius`` around the robot.
+    ``obstacles``: walls and pillars, as in ``plot_trajectory``.
     """
     robot = np.asarray(robot_position, dtype=float).reshape(2)
     displacements = np.asarray(displacements, dtype=float).reshape(-1, 2)
@@ -351,6 +390,7 @@ def plot_sampled_points(
     points = robot + displacements
     fig = Figure(figsize=(5.0, 5.0))
     ax = fig.add_subplot()
+    _draw_obstacles(ax, obstacles)
     if state is not None:
         _draw_agents(ax, state, discomfort=True, robot_alpha=0.35)
     else:
@@ -459,18 +499,21 @@ def make_figures(env, policies: Mapping[str, Policy], seed: int, out_dir, *, cas
         trajectory: list = []
         record = run_episode(env, recorder, seed, case=case, trajectory=trajectory)
         goal = env.unwrapped.scenario.robot_goal
+        obstacles = env.unwrapped.scenario.obstacle_map
         label = f"{name}: {record.outcome}, {record.nav_time:.2f} s"
         panels[label] = trajectory
         slug = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
         paths[f"trajectory_{slug}"] = plot_trajectory(
-            trajectory, out_dir / f"trajectory_{slug}.png", goal=goal, title=label, mark_every=mark_every)
+            trajectory, out_dir / f"trajectory_{slug}.png", goal=goal, title=label, mark_every=mark_every,
+            obstacles=obstacles)
         k = closest_step(trajectory) if step is None else min(step, len(recorder.decisions) - 1)
         decision = recorder.decisions[k] if recorder.decisions else {}
         state = trajectory[k][0]
         if "attention" in decision:
             paths[f"attention_{slug}"] = plot_attention(
                 state, decision["attention"], out_dir / f"attention_{slug}.png", goal=goal,
-                future=trajectory[k + 1:k + 6], title=f"{name}: attention at t = {state.time:.2f} s")
+                future=trajectory[k + 1:k + 6], title=f"{name}: attention at t = {state.time:.2f} s",
+                obstacles=obstacles)
         if "samples" in decision and "scores" in decision:
             scores = np.asarray(decision["scores"]).reshape(-1)
             # The turn-aware rule chose by its penalised scores; the others by the scores shown.
@@ -478,7 +521,7 @@ def make_figures(env, policies: Mapping[str, Policy], seed: int, out_dir, *, cas
             paths[f"samples_{slug}"] = plot_sampled_points(
                 state.robot_position, decision["samples"], scores, int(np.argmax(chose_by)),
                 out_dir / f"samples_{slug}.png", state=state, goal=goal, reach=reach,
-                title=f"{name}: sampled next points at t = {state.time:.2f} s")
+                title=f"{name}: sampled next points at t = {state.time:.2f} s", obstacles=obstacles)
     paths["trajectories"] = plot_trajectory_panels(panels, out_dir / "trajectories.png", goal=goal,
-                                                   mark_every=mark_every)
+                                                   mark_every=mark_every, obstacles=obstacles)
     return paths
