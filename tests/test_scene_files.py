@@ -114,3 +114,13 @@ def test_cli_plays_a_shipped_family_and_a_file(tmp_path, capsys):
         rows = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
         assert len(rows) == 3
     capsys.readouterr()
+
+
+def test_the_documented_example_file_loads_and_plays():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    family = parse_family(example, "docs/scenarios.md")
+    case = draw_case(family, 1000, family.n_humans)
+    assert len(case.obstacles) == 3 and case.human_starts.shape == (5, 2)
