@@ -20,7 +20,6 @@ import statistics
 import time
 
 import mujoco
-import numpy as np
 
 from mjcrowd.env.crowdnav import CrowdNavEnv
 from mjcrowd.policies import make_policy
