@@ -27,9 +27,9 @@ Composed with ``dm_control.mjcf`` from the Menagerie-style assets
   Each geom has a static body of its own, which the placement moves.
 
   Why a pool repositioned at reset rather than one compiled scene per
-  layout: composing and compiling a scene costs ~0.3 s of CPU
-  (``benchmarks/obstacle_scene.py``: 278 ms for the intersection's 8
-  capsules) while repositioning the pool costs ~0.4 ms, the same pool
+  layout: composing and compiling a scene costs ~0.25 s of CPU
+  (``benchmarks/obstacle_scene.py``: 234-278 ms for the intersection's 8
+  capsules, two runs) while repositioning the pool costs 0.25-0.4 ms, the same pool
   serves every case of a family (random pillars included), and the
   world's ``model``/``data`` stay the same objects, which the LiDAR, the
   renderer and the randomisation's nominal copy hold. Sizes are model
