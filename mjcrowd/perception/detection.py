@@ -41,6 +41,15 @@ class DetectionConfig:
     min_points: int = 3
     dbscan_eps: float = 0.3  # m; people detectors use 0.2-0.3 (sklearn's default 0.5)
     human_radius: float = HUMAN_RADIUS  # m, for the centre correction
+    # m: hits this close to a known obstacle (the robot's map, as AMCL has it)
+    # are dropped before clustering, so walls do not become humans; 0 = off.
+    # Wider than the pose error's 5 cm per axis plus 0.03 rad at a few metres,
+    # narrower than a human (0.3 m), whose hits against a wall partly survive.
+    map_filter_distance: float = 0.25
+    # m per m of range added to it: the pose estimate's heading error turns
+    # the whole scan, moving a wall hit at range ρ sideways by ~ρ·δθ; 0.03 is
+    # AMCL_HEADING_SIGMA (rad) in metres per metre (benchmarks/wall_false_tracks.py).
+    map_filter_per_metre: float = 0.03
 
     def __post_init__(self) -> None:
         choice("detection method", self.method, METHODS)
@@ -48,6 +57,10 @@ class DetectionConfig:
         at_least("min_points", self.min_points, 1)
         positive("dbscan_eps", self.dbscan_eps)
         positive("human_radius", self.human_radius)
+        for name in ("map_filter_distance", "map_filter_per_metre"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < float("inf"):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,6 +158,25 @@ def cluster_centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, 
     first = np.searchsorted(labels[order], np.arange(k))
     half_widths = 0.5 * (np.maximum.reduceat(lateral[order], first) - np.minimum.reduceat(lateral[order], first))
     return Detections(centres, half_widths, counts)
+
+
+def drop_map_hits(points: np.ndarray, obstacles, distance: float, origin=None, per_metre: float = 0.0) -> np.ndarray:
+    """``points`` (n_beams, 2) with the hits within ``distance`` (plus
+    ``per_metre`` times their range from ``origin``) of a known obstacle (an
+    ``ObstacleMap``) turned into misses (NaN), beam order kept."""
+    if (distance <= 0.0 and per_metre <= 0.0) or obstacles is None or not len(obstacles):
+        return points
+    hit = ~np.isnan(points[:, 0])
+    near = np.zeros(len(points), dtype=bool)
+    tolerance = distance
+    if per_metre > 0.0:
+        offset = points[hit] - np.asarray(origin, dtype=float)
+        tolerance = distance + per_metre * np.hypot(offset[:, 0], offset[:, 1])
+    near[hit] = obstacles.clearance(points[hit]) < tolerance
+    if near.any():
+        points = points.copy()
+        points[near] = np.nan
+    return points
 
 
 def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> Detections:
