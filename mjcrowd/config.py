@@ -99,6 +99,39 @@ class OrcaConfig:
         _non_negative("safety_space", self.safety_space)
 
 
+@dataclasses.dataclass(frozen=True)
+class SocialForceConfig:
+    """The social force crowd's parameters (``mjcrowd.humans.social_force``).
+
+    PySocialForce's ``default.toml`` (Gao & Kreiss; Moussaïd et al. 2009's
+    interaction) unless said otherwise: relaxation time τ, the social
+    strength A with λ, γ, n and n′ of the anisotropic interaction, the
+    obstacle strength and σ, and the top speed as a multiple of the
+    preferred speed (its ``max_speed_multiplier``).
+    """
+
+    relaxation_time: float = 0.5  # s, τ
+    social_strength: float = 5.1  # m/s², A
+    lambda_importance: float = 2.0  # λ, weight of the relative velocity
+    gamma: float = 0.35  # γ: B = γ·|t|
+    n_angular: float = 2.0  # n, sharpness of the sideways (angular) force
+    n_velocity: float = 3.0  # n′, sharpness of the slowing (velocity) force
+    obstacle_strength: float = 10.0  # m/s² at a wall's surface
+    obstacle_sigma: float = 0.2  # m, decay length of the wall force
+    max_speed_factor: float = 1.3  # top speed / preferred speed
+    # m/s², the limit on the total force (per unit mass). Ours, not
+    # PySocialForce's (which has none): above the desired force from rest
+    # (v_pref / τ = 2 m/s²), so walking is never clipped, and near what the
+    # MuJoCo humans' servos deliver (300 N per axis on 70 kg: 4.3 m/s²).
+    max_acceleration: float = 5.0
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            _positive(f"social_force.{field.name}", getattr(self, field.name))
+        _require(self.max_speed_factor >= 1.0,
+                 f"social_force.max_speed_factor must be >= 1, got {self.max_speed_factor!r}")
+
+
 REWARDS = ("paper", "crowdnav")
 
 
@@ -243,6 +276,8 @@ class EnvConfig:
     robot: AgentConfig = AgentConfig()
     human: AgentConfig = AgentConfig()
     orca: OrcaConfig = OrcaConfig()
+    # The "social-force" crowd's parameters (used only with crowd="social-force").
+    social_force: SocialForceConfig = SocialForceConfig()
     circle_radius: float = ScenarioConfig.circle_radius
     square_width: float = ScenarioConfig.square_width
     # Unicycle and physical worlds: the tracking layer of the robot; None (the
@@ -293,6 +328,7 @@ class EnvConfig:
         _require(isinstance(self.robot, AgentConfig), "robot must be an AgentConfig")
         _require(isinstance(self.human, AgentConfig), "human must be an AgentConfig")
         _require(isinstance(self.orca, OrcaConfig), "orca must be an OrcaConfig")
+        _require(isinstance(self.social_force, SocialForceConfig), "social_force must be a SocialForceConfig")
         _require(isinstance(self.robot_visible, bool), "robot_visible must be a bool")
         _require(isinstance(self.footprint, bool), "footprint must be a bool")
         _positive("time_limit", self.time_limit)

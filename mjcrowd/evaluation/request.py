@@ -158,7 +158,7 @@ _ENV_HELP = {
     "actuation_delay": "s, a new next point reaches the tracking layer this late (whole 10 ms ticks)",
     "observation_delay": "s, the policy sees the world as it was this long ago (whole 0.05 s scans)",
     "robot_model": "the robot (mjcrowd.robots): scout_mini, package.module:attr or an entry point of mjcrowd.robots",
-    "crowd": "the humans' model (mjcrowd.humans): orca, package.module:attr or an entry point of mjcrowd.crowds",
+    "crowd": "the humans' model (mjcrowd.humans): orca, social-force, package.module:attr or an entry point of mjcrowd.crowds",
 }
 _SCALAR_TYPES = (int, float, bool, str)
 # Fields a --rung sets: their flags default to the rung's value (else the

@@ -10,7 +10,9 @@ never call it.
 
 ``make_crowd(config)`` resolves ``EnvConfig.crowd`` as every registry does
 (``mjcrowd.registry``): a built-in (``"orca"``), ``"package.module:attr"`` or
-an entry point in the group ``mjcrowd.crowds``. The name stands for a factory
+an entry point in the group ``mjcrowd.crowds``. Built in: ``"orca"``
+(``mjcrowd.humans.orca``) and ``"social-force"`` (``mjcrowd.humans.social_force``:
+humans who always see the robot and react to it). The name stands for a factory
 that takes the ``EnvConfig`` and returns a ``Crowd``.
 """
 
@@ -22,7 +24,10 @@ import numpy as np
 
 from mjcrowd.registry import Registry
 
-CROWDS = Registry("crowd", "mjcrowd.crowds", {"orca": "mjcrowd.humans.orca:OrcaCrowd.from_env_config"})
+CROWDS = Registry("crowd", "mjcrowd.crowds", {
+    "orca": "mjcrowd.humans.orca:OrcaCrowd.from_env_config",
+    "social-force": "mjcrowd.humans.social_force:SocialForceCrowd.from_env_config",
+})
 # Stream key of a crowd's per-case generator: np.random.default_rng([case_seed, this]).
 CROWD_STREAM = 0x43524F57  # "CROW"
 

@@ -1,0 +1,226 @@
+"""The social force crowd against the equations, hand-computed, and in the worlds."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mjcrowd.config import EnvConfig, SocialForceConfig
+from mjcrowd.env import CrowdNavEnv
+from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
+from mjcrowd.humans.orca import preferred_velocity
+from mjcrowd.humans.social_force import SocialForceCrowd, interaction_force, wall_force
+from mjcrowd.scenarios import Scenario
+
+A, LAMBDA, GAMMA, N, N_PRIME = 5.1, 2.0, 0.35, 2.0, 3.0  # PySocialForce's defaults
+
+
+def moussaid(p_i, v_i, p_j, v_j, distance=None):
+    """f_ij written out for one pair, scalar by scalar (Moussaïd et al. 2009)."""
+    dx, dy = p_j[0] - p_i[0], p_j[1] - p_i[1]
+    centre = math.hypot(dx, dy)
+    ex, ey = dx / centre, dy / centre
+    tx, ty = LAMBDA * (v_i[0] - v_j[0]) + ex, LAMBDA * (v_i[1] - v_j[1]) + ey
+    t = math.hypot(tx, ty)
+    tx, ty = tx / t, ty / t
+    b = GAMMA * t
+    theta = math.atan2(ey, ex) - math.atan2(ty, tx)  # from t̂ to e
+    theta = (theta + math.pi) % (2 * math.pi) - math.pi
+    d = centre - 0.6 if distance is None else distance  # the gap between two 0.3 m bodies
+    slowing = -A * math.exp(-d / b - (N_PRIME * b * theta) ** 2)
+    sideways = -A * math.copysign(1.0, theta) * math.exp(-d / b - (N * b * theta) ** 2) if theta else 0.0
+    return np.array([slowing * tx - sideways * ty, slowing * ty + sideways * tx])
+
+
+def _pair_forces(positions, velocities):
+    positions, velocities = np.asarray(positions, float), np.asarray(velocities, float)
+    return interaction_force(positions, velocities, 0.3, positions, velocities, np.full(len(positions), 0.3),
+                             SocialForceConfig())
+
+
+def test_head_on_pair_by_hand():
+    # i walking +x at 1 m/s, j at rest 2 m ahead (gap 1.4 m): e = (1, 0),
+    # t = (3, 0), B = 1.05, θ = 0: f = -A exp(-1.4 / 1.05) along x, no sideways force.
+    forces = _pair_forces([[0, 0], [2, 0]], [[1, 0], [0, 0]])
+    expected = 5.1 * math.exp(-1.4 / 1.05)
+    np.testing.assert_allclose(forces, [[-expected, 0.0], [expected, 0.0]], atol=1e-12)
+    assert expected == pytest.approx(1.34435, abs=1e-5)
+
+
+def test_oblique_pair_by_hand():
+    # i walks +y at 1 m/s, j stands at (1, 1), ahead on its right: e = (1, 1)/√2,
+    # t = (0.7071, 2.7071), |t| = 2.7979, B = 0.97928, θ = 45° − 75.36° = −0.5299 rad.
+    forces = _pair_forces([[0, 0], [1, 1]], [[0, 1], [0, 0]])
+    t = math.hypot(0.5 ** 0.5, 2 + 0.5 ** 0.5)
+    b, theta = 0.35 * t, math.atan2(1, 1) - math.atan2(2 + 0.5 ** 0.5, 0.5 ** 0.5)
+    assert (t, b, theta) == pytest.approx((2.79793, 0.979276, -0.529903), abs=1e-5)
+    gap = math.sqrt(2) - 0.6
+    slowing = -5.1 * math.exp(-gap / b - (3 * b * theta) ** 2)
+    sideways = 5.1 * math.exp(-gap / b - (2 * b * theta) ** 2)  # -sign(θ) = +1: to t̂'s left
+    tx, ty = 0.5 ** 0.5 / t, (2 + 0.5 ** 0.5) / t
+    np.testing.assert_allclose(forces[0], [slowing * tx - sideways * ty, slowing * ty + sideways * tx], atol=1e-12)
+    assert forces[0, 0] < 0  # i steps left, away from j on its right
+    np.testing.assert_allclose(forces[1], moussaid([1, 1], [0, 0], [0, 0], [0, 1]), atol=1e-12)
+
+
+def test_three_bodies_superpose():
+    rng = np.random.default_rng(3)
+    positions, velocities = rng.uniform(-2, 2, (3, 2)), rng.uniform(-1, 1, (3, 2))
+    forces = _pair_forces(positions, velocities)
+    for i in range(3):
+        expected = sum(moussaid(positions[i], velocities[i], positions[j], velocities[j]) for j in range(3) if j != i)
+        np.testing.assert_allclose(forces[i], expected, atol=1e-12)
+
+
+def test_robot_repels_from_its_surface():
+    """A 0.42 m robot 2.12 m away pushes as a 0.3 m human 2 m away would: the same gap."""
+    config = SocialForceConfig()
+    robot = interaction_force(np.array([[0.0, 0.0]]), np.array([[1.0, 0.2]]), 0.3, np.array([[2.12, 0.0]]),
+                              np.array([[0.0, 0.0]]), np.array([0.42]), config, self_index=False)
+    np.testing.assert_allclose(robot[0], moussaid([0, 0], [1, 0.2], [2, 0], [0, 0]), atol=1e-12)
+    np.testing.assert_allclose(robot[0], moussaid([0, 0], [1, 0.2], [2.12, 0], [0, 0], distance=1.4), atol=1e-12)
+
+
+def test_wall_force_by_hand():
+    config = SocialForceConfig()
+    walls = np.array([[-1.0, 0.0, 1.0, 0.0]])
+    # 0.5 m above the middle: 10 exp(-(0.5 - 0.3) / 0.2) = 10 / e, straight up.
+    np.testing.assert_allclose(wall_force(np.array([[0.0, 0.5]]), 0.3, walls, config), [[0.0, 10 / math.e]])
+    # Beyond the end (1, 0): from the end point, along (1, 0.5) / |..|.
+    got = wall_force(np.array([[2.0, 0.5]]), 0.3, walls, config)[0]
+    d = math.hypot(1.0, 0.5)
+    np.testing.assert_allclose(got, 10 * math.exp(-(d - 0.3) / 0.2) * np.array([1.0, 0.5]) / d)
+    # Two walls add up; none gives nothing.
+    both = wall_force(np.array([[0.0, 0.5]]), 0.3, np.vstack([walls, [[-1.0, 1.0, 1.0, 1.0]]]), config)
+    np.testing.assert_allclose(both, [[0.0, 0.0]], atol=1e-12)
+    assert not wall_force(np.array([[0.0, 0.5]]), 0.3, np.zeros((0, 4)), config).any()
+
+
+def _crowd(n=1, robot_radius=0.3, **kwargs):
+    return SocialForceCrowd(n, 0.3, 1.0, robot_radius, **kwargs)
+
+
+FAR = np.array([100.0, 100.0])
+
+
+def test_goal_drive_is_orcas_preferred_velocity():
+    crowd = _crowd(2)
+    positions, goals = np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[3.0, 4.0], [1.3, 1.4]])
+    expected = [preferred_velocity(p, g) for p, g in zip(positions, goals)]
+    np.testing.assert_allclose(crowd.desired_velocities(positions, goals), expected)
+    # From rest, far from all: v = dt · (v0 / τ) = 0.25 · 2 · (0.6, 0.8).
+    got = crowd.velocities(positions[:1].repeat(2, 0) + [[0, 0], [50, 0]], np.zeros((2, 2)),
+                           goals[:1].repeat(2, 0) + [[0, 0], [50, 0]], FAR, np.zeros(2))
+    np.testing.assert_allclose(got[0], [0.3, 0.4], atol=1e-9)
+
+
+def test_force_and_speed_limits():
+    config = SocialForceConfig()
+    # A human touching a wall, at its goal: 10 m/s² from the wall, limited to max_acceleration.
+    crowd = _crowd(1, walls=[[-1.0, 0.0, 1.0, 0.0]])
+    at_wall = np.array([[0.0, 0.3]])
+    np.testing.assert_allclose(crowd.accelerations(at_wall, np.zeros((1, 2)), at_wall, FAR, np.zeros(2)),
+                               [[0.0, config.max_acceleration]], atol=1e-12)
+    crowd = _crowd(2)
+    # Pushed from behind at speed: never faster than 1.3 v_pref.
+    fast = crowd.velocities(np.array([[0.0, 0.0], [5.0, 0.0]]), np.array([[1.29, 0.0], [0.0, 0.0]]),
+                            np.array([[10.0, 0.0], [5.0, 0.0]]), np.array([-0.45, 0.0]), np.array([1.0, 0.0]))
+    assert np.hypot(*fast[0]) == pytest.approx(1.3)
+
+
+def _walk(crowd, positions, goals, robot_pos, steps, dt=0.25):
+    """The holonomic world's rule: each step the crowd's velocities held for dt."""
+    velocities, path = np.zeros_like(positions), [positions.copy()]
+    for _ in range(steps):
+        velocities = crowd.velocities(positions, velocities, goals, robot_pos, np.zeros(2))
+        positions = positions + dt * velocities
+        path.append(positions.copy())
+    return np.array(path)
+
+
+def test_a_human_walks_round_a_standing_robot_and_stays_at_its_goal():
+    crowd = _crowd(1, robot_radius=0.42)
+    path = _walk(crowd, np.array([[0.05, -3.0]]), np.array([[0.0, 3.0]]), np.zeros(2), 120)
+    gap = np.hypot(*path[:, 0].T) - 0.42 - 0.3
+    assert gap.min() > 0.0
+    np.testing.assert_allclose(path[-1, 0], [0.0, 3.0], atol=0.02)
+    # The same human ignoring the robot (ORCA blind) would walk straight through it.
+    assert np.abs(path[:, 0, 0]).max() > 0.3
+
+
+def _crosses(a, b, wall) -> bool:
+    """Whether the move a -> b crosses the segment ``wall``."""
+    def side(p, q, r):
+        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+    w1, w2 = wall[:2], wall[2:]
+    return side(a, b, w1) != side(a, b, w2) and side(w1, w2, a) != side(w1, w2, b)
+
+
+def test_a_crowd_of_ten_in_a_doorway_never_passes_through_the_wall():
+    # A wall along y = 0 with a 1.1 m door at |x| < 0.55; five humans each way.
+    walls = np.array([[-6.0, 0.0, -0.55, 0.0], [0.55, 0.0, 6.0, 0.0]])
+    crowd = _crowd(10, walls=walls)
+    xs = np.linspace(-1.0, 1.0, 5)
+    starts = np.vstack([np.column_stack([xs, np.full(5, -3.0)]), np.column_stack([xs + 0.1, np.full(5, 3.0)])])
+    goals = np.column_stack([np.zeros(10), -starts[:, 1]])  # straight through the door
+    path = _walk(crowd, starts, goals, FAR, 240)
+    for a, b in zip(path[:-1], path[1:]):
+        for i in range(10):
+            assert not any(_crosses(a[i], b[i], wall) for wall in walls), f"human {i} walked through a wall"
+    through = np.sign(path[-1, :, 1]) != np.sign(starts[:, 1])
+    # Two counter-flows jam a door one body wide; some get through, none through the wall.
+    assert through.sum() >= 2
+
+
+def test_registered_and_deterministic():
+    assert CROWDS.is_builtin("social-force")
+    env_config = EnvConfig(crowd="social-force")
+    crowd = make_crowd(env_config)
+    assert isinstance(crowd, SocialForceCrowd) and has_tick_hook(crowd)
+    assert crowd.robot_radius == 0.3
+    assert make_crowd(EnvConfig(crowd="social-force", footprint=True)).robot_radius == pytest.approx(0.4216, abs=1e-4)
+    runs = []
+    for _ in range(2):
+        env = CrowdNavEnv(crowd="social-force")
+        env.reset(seed=1003)
+        runs.append([env.step(np.array([0.0, 0.25]))[0]["humans"].tobytes() for _ in range(12)])
+    assert runs[0] == runs[1]
+
+
+def test_mujoco_humans_react_every_tick_and_keep_off_a_standing_robot():
+    """The model runs at the tick (its own velocities, the servos' targets):
+    one human walking at the robot, standing still, never touches it;
+    a blind ORCA human does."""
+    scenario = Scenario(seed=5, robot_start=np.array([0.0, 0.0]), robot_goal=np.array([0.0, 4.0]),
+                        robot_heading=math.pi / 2, human_starts=np.array([[0.1, -3.5]]),
+                        human_goals=np.array([[0.0, 3.5]]))
+    contacts = {}
+    for crowd in ("social-force", "orca"):
+        env = CrowdNavEnv(world="mujoco", n_humans=1, crowd=crowd, collision_source="contact")
+        env.reset(options={"scenario": scenario})
+        calls = []
+        if crowd == "social-force":
+            tick = env.world.human_tick
+            env.world.human_tick = lambda *args: calls.append(args[0]) or tick(*args)
+        touched = False
+        for _ in range(40):
+            _, _, terminated, _, info = env.step(np.zeros(2))
+            touched |= info["contact"]
+            if terminated:
+                break
+        contacts[crowd] = touched
+        if crowd == "social-force":
+            assert len(calls) == 40 * env.world.control_ticks
+            np.testing.assert_allclose(np.diff(calls), env.world.tick_dt)
+            assert env.world.state.human_positions[0, 1] > 2.5  # went round and on to its goal
+        env.close()
+    assert contacts == {"social-force": False, "orca": True}
+
+
+def test_step_velocities_leave_the_tick_state_alone():
+    crowd = _crowd(1)
+    crowd.reset(None, np.random.default_rng(0))
+    args = (np.array([[0.0, 0.0]]), np.array([[0.5, 0.0]]), np.array([[3.0, 0.0]]), FAR, np.zeros(2))
+    crowd.velocities(*args)
+    first = crowd.tick_velocities(0.0, *args)
+    np.testing.assert_allclose(first, [[0.01 * 2.0, 0.0]], atol=1e-12)  # from rest (not from the 0.5 read), one tick
