@@ -35,12 +35,19 @@ class EpisodeRecord:
     # them over episodes, then mjcrowd.perception.metrics.summarise). Left out
     # of the JSON when None, so runs without perception keep their files.
     perception: dict | None = None
+    # Social metrics of the episode (mjcrowd.evaluation.social.SOCIAL_METRICS:
+    # name -> value, None where undefined); None in files written before them.
+    social: dict | None = None
+    # Physical worlds: the contacts that began, counted by who ran into whom
+    # ({"robot_into_person": n, "person_into_robot": m}, SEAN 2.0's metric).
+    who_hit_whom: dict | None = None
 
     def to_json(self) -> dict:
         row = dataclasses.asdict(self)
         row["return"] = row.pop("return_")
-        if row["perception"] is None:
-            del row["perception"]
+        for optional in ("perception", "social", "who_hit_whom"):  # absent, as in the files before them
+            if row[optional] is None:
+                del row[optional]
         return row
 
     @classmethod
@@ -81,4 +88,32 @@ def summarize(records: list[EpisodeRecord]) -> dict:
         "path_length": _mean(r.path_length for r in successes),
         "human_collisions": sum(r.human_collisions for r in records),
         "mean_return": _mean(r.return_ for r in records),
+        **social_summary(records),
     }
+
+
+# Averaged over successful episodes only, as CrowdNav averages time and path:
+# a collision's short path says nothing about detours.
+SUCCESS_ONLY = ("path_length_ratio",)
+
+
+def social_values(records: list[EpisodeRecord], name: str) -> list[float]:
+    """The episodes' values of one social metric, where defined (successes
+    only for ``SUCCESS_ONLY``)."""
+    return [r.social[name] for r in records
+            if r.social is not None and r.social.get(name) is not None
+            and (name not in SUCCESS_ONLY or r.outcome == "success")]
+
+
+def social_summary(records: list[EpisodeRecord]) -> dict:
+    """``{"social": {metric: mean}, "who_hit_whom": {kind: total}}``, each only
+    where the records carry it (files written before them: {})."""
+    from mjcrowd.evaluation.social import SOCIAL_METRICS
+
+    out = {}
+    if any(r.social is not None for r in records):
+        out["social"] = {name: _mean(social_values(records, name)) for name in SOCIAL_METRICS}
+    hits = [r.who_hit_whom for r in records if r.who_hit_whom is not None]
+    if hits:
+        out["who_hit_whom"] = {kind: sum(h[kind] for h in hits) for kind in hits[0]}
+    return out

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.evaluation.social import PERSON_INTO_ROBOT, ROBOT_INTO_PERSON, episode_social_metrics, who_hit_whom
 from mjcrowd.policies.base import Policy
 
 
@@ -28,6 +29,8 @@ def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list 
     min_gap = math.inf
     disc_overlap = contact = False
     tracking = _TrackingStats() if hasattr(world, "last_step_stats") else None
+    states = [world.state]  # every step's, for the social metrics
+    hits = {ROBOT_INTO_PERSON: 0, PERSON_INTO_ROBOT: 0} if hasattr(world, "last_step_contact_onsets") else None
     # The path the robot really drove: with pose error or an observation
     # delay the observation's position is not where it is.
     position = world.state.robot_position.copy()
@@ -45,6 +48,10 @@ def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list 
         contact |= info["contact"]
         if tracking is not None:
             tracking.add(world.last_step_stats)
+        if hits is not None:
+            for onset in world.last_step_contact_onsets:
+                hits[who_hit_whom(onset["robot_velocity"], onset["human_velocity"], onset["robot_to_human"])] += 1
+        states.append(world.state)
         if info["discomfort"]:
             discomfort_steps += 1
             gap_sum += info["d_min"]
@@ -69,6 +76,8 @@ def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list 
         contact=contact,
         tracking=tracking.summary() if tracking is not None else None,
         perception=info.get("perception"),
+        social=episode_social_metrics(states, env.unwrapped.scenario.robot_goal, env.unwrapped.config.dt),
+        who_hit_whom=hits,
     )
 
 

@@ -46,7 +46,8 @@ Hooks only read the physics: a run is bit-identical with or without them.
 
 Diagnostics of the latest step (``MujocoWorld.last_step_stats``, computed on
 first access): tracking error at the end of the step, path length, turn rate
-and wheel speed statistics, peak robot and human speeds.
+and wheel speed statistics, peak robot and human speeds. The contacts that
+began in it (``last_step_contact_onsets``), with the velocities they met at.
 
 Ladder factors (both off by default; off, an episode is bit-identical to a
 world without them):
@@ -359,6 +360,35 @@ class MujocoWorld(World):
             raise
 
     # -- diagnostics ---------------------------------------------------------
+
+    @property
+    def last_step_contact_onsets(self) -> list[dict]:
+        """Robot–human contacts that began in the latest step, by human:
+        ``human`` (index), ``time`` (s), and the planar ``robot_velocity`` and
+        ``human_velocity`` at the tick before (as they met, before the contact
+        acted) and ``robot_to_human`` (centre to centre, at the onset), for
+        who-hit-whom (``mjcrowd.evaluation.social.who_hit_whom``). At most one
+        per human, its first tick, and none for a human already touching at
+        the start of the step: bodies pressed together make and break contact
+        from tick to tick, and that is one collision. Read from the step's
+        logs only; empty before the first step."""
+        if self._steps == 0:
+            return []
+        scene, touching = self.scene, self._contact_log > 0
+        began = touching[1:].any(axis=0) & ~touching[0]
+        onsets = [(int(np.argmax(touching[1:, i])), int(i)) for i in np.flatnonzero(began)]  # (tick - 1, human)
+        if not onsets:
+            return []
+        n = self.n_humans
+        human_xy = self._qpos_log[:, scene.human_qpos_adr].reshape(-1, n, 2)
+        human_v = self._qvel_log[:, scene.human_dof_adr].reshape(-1, n, 2)
+        robot_xy = self._qpos_log[:, scene.robot_xy_adr]
+        robot_v = self._qvel_log[:, scene.robot_linvel_adr][:, :2]
+        start = (self._steps - 1) * self.control_ticks
+        return [{"human": int(i), "time": (start + k + 1) * self.tick_dt,
+                 "robot_velocity": robot_v[k].tolist(), "human_velocity": human_v[k, i].tolist(),
+                 "robot_to_human": (human_xy[k + 1, i] - robot_xy[k + 1]).tolist()}
+                for k, i in onsets]
 
     @property
     def last_step_stats(self) -> dict[str, float]:
