@@ -250,3 +250,31 @@ def test_two_runs_of_the_baseline_policy_are_compared_once(tmp_path):
     (tmp_path / "straight_h5" / "gap.json").write_text(json.dumps(payload))
     table = policy_comparisons(load_gap_runs(tmp_path), baseline="orca")
     assert [line.split(" | ")[2:4] for line in table.splitlines()[2:]] == [["ORCA", "ORCA [mean action]"]] * 2
+
+
+def test_social_metrics_table_with_bootstrap_intervals(gap_dir):
+    from mjcrowd.evaluation.report.social import HEADERS, mean_cell
+    from mjcrowd.evaluation.statistics import bootstrap_mean_interval
+
+    text = write_report(gap_dir).text
+    assert "## Social metrics" in text
+    section = text.split("## Social metrics", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.lower().startswith("| straight")]
+    records = list(read_episodes(gap_dir / "straight_h5" / "holonomic" / "episodes.jsonl").values())
+    compliance = [r.social["personal_space_compliance"] for r in records]
+    holonomic = next(row for row in rows if "| holonomic |" in row).removesuffix(" |").split(" | ")
+    assert len(holonomic) == len(HEADERS)
+    assert holonomic[2] == str(len(records)) and holonomic[3] == mean_cell(compliance, "{:.3f}")
+    assert holonomic[3].startswith(f"{sum(compliance) / len(compliance):.3f} [")
+    low, high = bootstrap_mean_interval(compliance)
+    assert min(compliance) <= low <= high <= max(compliance)
+    mujoco = next(row for row in rows if "| MuJoCo |" in row).removesuffix(" |").split(" | ")
+    hits = [r.who_hit_whom for r in read_episodes(gap_dir / "straight_h5" / "mujoco" / "episodes.jsonl").values()]
+    assert mujoco[-1] == (f"{sum(h['robot_into_person'] for h in hits)} / "
+                          f"{sum(h['person_into_robot'] for h in hits)}")  # who hit whom, counted in MuJoCo
+    assert holonomic[-1] == "-"  # no contacts in the kinematic world
+
+
+def test_no_social_table_for_runs_written_before_the_metrics(tmp_path):
+    _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)  # records without social metrics
+    assert "## Social metrics" not in write_report(tmp_path).text

@@ -83,3 +83,23 @@ def test_paired_records_pair_by_seed_and_format():
     assert format_p(0.0001) == "< 0.001" and format_p(0.0312) == "0.031"
     empty = paired_records([], [])
     assert empty.n == 0 and math.isnan(empty.difference)
+
+
+def test_bootstrap_mean_interval_is_seeded_and_stays_in_range():
+    import numpy as np
+
+    from mjcrowd.evaluation.statistics import bootstrap_mean_interval
+
+    assert bootstrap_mean_interval([0.7] * 20) == (0.7, 0.7)
+    assert bootstrap_mean_interval([2.0]) == (2.0, 2.0)
+    assert all(math.isnan(x) for x in bootstrap_mean_interval([]))
+    values = [1.0] * 95 + [0.0] * 5  # a fraction piled up at 1: a t interval would reach past 1
+    low, high = bootstrap_mean_interval(values)
+    assert 0.0 <= low < 0.95 < high <= 1.0
+    assert bootstrap_mean_interval(values) == (low, high)  # the same stream every time
+    assert bootstrap_mean_interval(values, rng=np.random.default_rng(1)) != (low, high)
+    # Against the normal approximation on a large sample: p ± 1.96·sqrt(p(1-p)/n).
+    big = [1.0] * 700 + [0.0] * 300
+    half = 1.96 * math.sqrt(0.7 * 0.3 / 1000)
+    low, high = bootstrap_mean_interval(big, resamples=20000)
+    assert abs(low - (0.7 - half)) < 0.005 and abs(high - (0.7 + half)) < 0.005

@@ -140,3 +140,39 @@ def format_p(p: float) -> str:
     if math.isnan(p):
         return "-"
     return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
+# -- means of per-episode metrics ---------------------------------------------------
+
+BOOTSTRAP_RESAMPLES = 2000
+BOOTSTRAP_SEED = 20261217  # one fixed stream: the same episodes give the same interval every time
+
+
+def bootstrap_mean_interval(values: Sequence[float], confidence: float = CONFIDENCE,
+                            resamples: int = BOOTSTRAP_RESAMPLES,
+                            rng: "np.random.Generator | None" = None) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of per-episode ``values``
+    ((nan, nan) for none; a point for one).
+
+    Why the bootstrap and not a t interval: the social metrics are fractions
+    piled up at 0 or 1 (compliance, zones), capped (time to collision at
+    5 s) or heavy-tailed (jerk), so their means' sampling distribution is
+    skewed at the 100-500 episodes of a run, and a symmetric t interval
+    can leave [0, 1]. The percentile bootstrap assumes no shape and stays
+    within the values' range. The resamples are drawn from ``rng``
+    (default: a generator seeded with BOOTSTRAP_SEED), so a report is
+    reproducible.
+    """
+    import numpy as np
+
+    _z(confidence)  # checks it
+    data = np.asarray(list(values), dtype=float)
+    if data.size == 0:
+        return math.nan, math.nan
+    if data.size == 1:
+        return float(data[0]), float(data[0])
+    rng = np.random.default_rng(BOOTSTRAP_SEED) if rng is None else rng
+    means = data[rng.integers(0, data.size, size=(resamples, data.size))].mean(axis=1)
+    tail = (1 - confidence) / 2
+    low, high = np.quantile(means, [tail, 1 - tail])
+    return float(low), float(high)

@@ -21,6 +21,7 @@ from mjcrowd.evaluation.report.gap import gap_table
 from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.ladder import ladder_tables
 from mjcrowd.evaluation.report.paper import paper_tables
+from mjcrowd.evaluation.report.social import social_table
 from mjcrowd.evaluation.report.sources import (
     GapEpisodes, Skipped, gap_files, ladder_files, load_gap_runs, load_ladder_runs)
 
@@ -90,6 +91,9 @@ def write_report(directory: str | Path, baseline: str | None = None) -> WrittenR
         parts += ["## The sim-to-real ladder", "", f"![success per rung]({LADDER_FIGURE_FILE})", "",
                   ladder_tables(ladders)]
         draw.append((plot_ladder, ladders, directory / LADDER_FIGURE_FILE))
+    social = social_table(runs, ladders)
+    if social:
+        parts += ["", "## Social metrics", "", social, ""]
     if skipped:
         parts += ["", "## Skipped inputs", "", "Not in the tables above: these files could not be read.", "",
                   *(f"- `{entry.path}`: {entry.why}" for entry in skipped), ""]

@@ -74,7 +74,7 @@ def load_gap_runs(directory: str | Path, skipped: list[Skipped] | None = None) -
 
 def load_ladder_runs(directory: str | Path, skipped: list[Skipped] | None = None) -> list[dict]:
     """Every readable ladder.json below ``directory``, by mode, crowd size and policy (none: [])."""
-    runs = [run for path in ladder_files(directory)
+    runs = [{**run, "path": str(path)} for path in ladder_files(directory)
             if (run := _read_json(path, schema.ladder_problem, skipped)) is not None]
     return sorted(runs, key=lambda run: (run["mode"], run["humans"], policy_rank(run["policy"]), ladder_label(run)))
 
