@@ -61,7 +61,6 @@ import numpy as np
 
 from mjcrowd.config import CONTROL_DT, KINEMATIC_WORLDS, SocialForceConfig
 from mjcrowd.humans.base import Crowd
-from mjcrowd.humans.orca import preferred_velocity
 
 NO_WALLS = np.zeros((0, 4))
 _TINY = 1e-9  # below this a distance or an interaction vector has no direction
@@ -175,8 +174,11 @@ class SocialForceCrowd(Crowd):
 
     def desired_velocities(self, human_pos: np.ndarray, human_goals: np.ndarray) -> np.ndarray:
         """v⁰: ORCA's preferred velocity towards the goal, at most v_pref."""
-        desired = np.array([preferred_velocity(p, g) for p, g in zip(human_pos.tolist(), human_goals.tolist())])
-        return _limit_norm(desired.reshape(-1, 2), self.v_pref)
+        # orca.preferred_velocity for all at once: towards the goal, unit length beyond 1 m.
+        offset = human_goals - human_pos
+        length = np.hypot(offset[:, 0], offset[:, 1])
+        desired = offset / np.maximum(length, 1.0)[:, None]
+        return _limit_norm(desired, self.v_pref)
 
     def accelerations(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         """The model's total force per unit mass on each human (N, 2), limited."""
