@@ -119,7 +119,7 @@ def test_summary_means_path_ratio_over_successes():
     summary = summarize(records)
     assert summary["social"]["jerk"] == 0.5
     assert summary["social"]["path_length_ratio"] == 1.0
-    assert math.isnan(summary["social"]["obstacle_clearance"])
+    assert summary["social"]["obstacle_clearance"] is None
     assert summary["who_hit_whom"] == {ROBOT_INTO_PERSON: 1, PERSON_INTO_ROBOT: 1}
 
 

@@ -106,13 +106,15 @@ def social_values(records: list[EpisodeRecord], name: str) -> list[float]:
 
 
 def social_summary(records: list[EpisodeRecord]) -> dict:
-    """``{"social": {metric: mean}, "who_hit_whom": {kind: total}}``, each only
+    """``{"social": {metric: mean or None}, "who_hit_whom": {kind: total}}``, each only
     where the records carry it (files written before them: {})."""
     from mjcrowd.evaluation.social import SOCIAL_METRICS
 
     out = {}
     if any(r.social is not None for r in records):
-        out["social"] = {name: _mean(social_values(records, name)) for name in SOCIAL_METRICS}
+        # None, not NaN, where no episode defines it (no obstacles): JSON, and equal to itself on resume.
+        out["social"] = {name: _mean(values) if (values := social_values(records, name)) else None
+                         for name in SOCIAL_METRICS}
     hits = [r.who_hit_whom for r in records if r.who_hit_whom is not None]
     if hits:
         out["who_hit_whom"] = {kind: sum(h[kind] for h in hits) for kind in hits[0]}
