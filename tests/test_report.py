@@ -278,3 +278,13 @@ def test_social_metrics_table_with_bootstrap_intervals(gap_dir):
 def test_no_social_table_for_runs_written_before_the_metrics(tmp_path):
     _fake_gap_run(tmp_path, "orca_h5", "orca", _TWELVE)  # records without social metrics
     assert "## Social metrics" not in write_report(tmp_path).text
+
+
+def test_a_ladder_label_says_how_the_humans_react():
+    from mjcrowd.evaluation.report import ladder_label
+
+    run = {"policy": "orca", "policy_kwargs": {}, "env_kwargs": {}}
+    assert ladder_label(run) == policy_label("orca", {})
+    assert ladder_label({**run, "robot_visible": True}) == f"{policy_label('orca', {})} (robot visible)"
+    assert ladder_label({**run, "env_kwargs": {"crowd": "social-force"}}) == \
+        f"{policy_label('orca', {})} (social-force humans)"

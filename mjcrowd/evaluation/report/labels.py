@@ -31,9 +31,13 @@ def policy_label(policy: str, policy_kwargs: dict) -> str:
 
 
 def ladder_label(run: dict) -> str:
-    """A ladder run's label: its policy's, and whether the humans saw the robot."""
+    """A ladder run's label: its policy's, and how the humans reacted to the
+    robot (ORCA's robot_visible, or another crowd, which says it)."""
     label = policy_label(run["policy"], run["policy_kwargs"])
-    if run.get("robot_visible"):
+    crowd = run.get("env_kwargs", {}).get("crowd", "orca")
+    if crowd != "orca":
+        label += f" ({crowd} humans)"
+    elif run.get("robot_visible"):
         label += " (robot visible)"
     return label
 
