@@ -104,10 +104,10 @@ def test_a_spec_checks_itself():
 
 
 def test_orca_is_the_default_crowd_and_a_crowd_by_name():
-    assert CROWDS.builtin_names() == ("orca",) and EnvConfig().crowd == "orca"
+    assert CROWDS.builtin_names() == ("orca", "social-force") and EnvConfig().crowd == "orca"
     crowd = make_crowd(EnvConfig(n_humans=3))
     assert isinstance(crowd, OrcaCrowd) and isinstance(crowd, Crowd) and not has_tick_hook(crowd)
-    with pytest.raises(ValueError, match="unknown crowd 'social_force'; choose one of orca"):
+    with pytest.raises(ValueError, match="unknown crowd 'social_force'; choose one of orca, social-force"):
         EnvConfig(crowd="social_force")
 
 
