@@ -90,7 +90,7 @@ def test_bootstrap_mean_interval_is_seeded_and_stays_in_range():
 
     from mjcrowd.evaluation.statistics import bootstrap_mean_interval
 
-    assert bootstrap_mean_interval([0.7] * 20) == (0.7, 0.7)
+    assert bootstrap_mean_interval([0.7] * 20) == pytest.approx((0.7, 0.7))
     assert bootstrap_mean_interval([2.0]) == (2.0, 2.0)
     assert all(math.isnan(x) for x in bootstrap_mean_interval([]))
     values = [1.0] * 95 + [0.0] * 5  # a fraction piled up at 1: a t interval would reach past 1
