@@ -29,7 +29,7 @@ from mjcrowd.evaluation.report.ladder_plots import ladder_figures
 from mjcrowd.evaluation.report.media import Media, find_media
 from mjcrowd.evaluation.report.paper import paper_table_list
 from mjcrowd.evaluation.report.scenarios import scenario_table
-from mjcrowd.evaluation.report.social import social_table
+from mjcrowd.evaluation.report.social import social_metrics_table
 from mjcrowd.evaluation.report.sources import (
     GapEpisodes, Skipped, load_eval_runs, load_gap_runs, load_ladder_runs)
 from mjcrowd.evaluation.report.tables import Table
@@ -107,7 +107,7 @@ def page_context(directory: Path, baseline: str | None, skipped: list[Skipped]) 
                              else f"Every policy against the baseline ({baseline})",
                              COMPARISON_HEADERS, comparisons) if comparisons else None,
         "scenarios": scenario_table(runs),
-        "social": social_table(runs),
+        "social": social_metrics_table(runs, ladders),
         "cases": case_browser(runs, episodes, media),
         "media": _media_by_policy(media),
     }
