@@ -157,7 +157,7 @@ def test_page_in_a_real_browser(run_dir, browser, tmp_path):
     assert _rows(browser, "table-gap") == ["ORCA", "straight to goal"]
     assert _rows(browser, "table-paper-1")[:4] == ["ORCA", "ORCA", "straight to goal", "straight to goal"]
     assert _rows(browser, "table-ladder-1") == ["ORCA"]
-    assert len(_rows(browser, "table-social")) == 4  # two runs, two worlds
+    assert len(_rows(browser, "table-social")) == 6  # two gap runs in two worlds, and the ladder's two rungs
     # The case browser shows case 0 of ORCA: both worlds' outcomes, its video and figure.
     assert browser.execute_script("return document.querySelectorAll('#case-view tbody tr').length") == 2
     assert browser.execute_script("return document.querySelectorAll('#case-view video, #case-view img').length") == 2
