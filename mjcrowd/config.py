@@ -169,7 +169,8 @@ class RandomisationConfig:
     # 1.0-1.3: from wet concrete's low end to carpet's low end.
     friction: tuple[float, float] = (0.45, 1.0)
     # Payload on the top plate (kg): up to the SCOUT MINI's rated 10 kg (AgileX's
-    # figure as quoted in the ladder issue; not re-checked here).
+    # figure as quoted in the ladder issue; not re-checked here). Another
+    # robot's ranges: for_robot (up to its RobotSpec.payload_mass_max).
     payload_mass: tuple[float, float] = (0.0, 10.0)
     # Horizontal offset (m) of the payload's centre from the chassis centre,
     # uniform over a disc of this radius. Assumption: a load placed by hand
@@ -193,6 +194,13 @@ class RandomisationConfig:
         _range("wheel_torque_scale", self.wheel_torque_scale, strict=True)
         _range("human_mass", self.human_mass, strict=True)
         _range("human_force_scale", self.human_force_scale, strict=True)
+
+    @classmethod
+    def for_robot(cls, robot: RobotSpec) -> "RandomisationConfig":
+        """The default ranges with the payload up to ``robot``'s rated one
+        (the +randomised rung and --randomised on that robot; for the SCOUT
+        MINI equal to the defaults)."""
+        return cls(payload_mass=(0.0, float(robot.payload_mass_max)))
 
 
 # The built-in worlds (mjcrowd.worlds.WORLDS, the world registry, resolves
@@ -240,7 +248,10 @@ class EnvConfig:
     collision_check: str = "continuous"
     collision_source: str = "auto"
     dt: float = CONTROL_DT
-    robot: AgentConfig = AgentConfig()
+    # The robot's body in the protocol: None (the default) is CrowdNav's 0.3 m
+    # disc with v_pref = the protocol's 1 m/s capped at the robot's top speed
+    # (RobotSpec.top_speed: the Kobuki is told 0.7 m/s), set on construction.
+    robot: AgentConfig | None = None
     human: AgentConfig = AgentConfig()
     orca: OrcaConfig = OrcaConfig()
     circle_radius: float = ScenarioConfig.circle_radius
@@ -277,6 +288,8 @@ class EnvConfig:
         CROWDS.source(self.crowd)  # a name that resolves to nothing fails here, naming the choices
         if self.tracking is None:
             object.__setattr__(self, "tracking", robot.tracking)
+        if self.robot is None:
+            object.__setattr__(self, "robot", AgentConfig(v_pref=min(V_PREF, robot.top_speed)))
         _choice("collision_source", self.collision_source, COLLISION_SOURCES)
         _require(
             self.world not in KINEMATIC_WORLDS or self.collision_source in ("auto", "disc"),

@@ -101,6 +101,14 @@ class Rung:
         mine, theirs = self.parts_on(), other.parts_on()
         return [part for part in PARTS if mine[part] != theirs[part]]
 
+    def for_robot(self, robot) -> "Rung":
+        """The rung on ``robot`` (a ``RobotSpec``): the default physics ranges
+        become the robot's own (``RandomisationConfig.for_robot``: its rated
+        payload); custom ranges stay. For the SCOUT MINI the rung itself."""
+        if self.randomisation != RandomisationConfig():
+            return self
+        return self.with_factors(randomisation=RandomisationConfig.for_robot(robot))
+
     @property
     def factors(self) -> tuple[str, ...]:
         """The factors that are on."""

@@ -35,6 +35,7 @@ from mjcrowd.evaluation.records import LADDER_FIGURE_FILE, LADDER_FILE, LADDER_T
 from mjcrowd.evaluation.statistics import paired_records
 from mjcrowd.perception.metrics import TOTALS, summarise
 from mjcrowd.policies.footprint import policy_footprint  # noqa: F401  (re-exported: the ladder's rule)
+from mjcrowd.robots import DEFAULT_ROBOT, robot_spec
 from mjcrowd.rungs import LADDER, Rung, factor_rungs, for_policy
 
 # Beside the rungs: this run's ladder.json, and the table and figure the report
@@ -55,6 +56,18 @@ class PlannedRung:
         return self.same_as or self.rung.name
 
 
+def _robot(env_kwargs: dict):
+    return robot_spec(env_kwargs.get("robot_model", DEFAULT_ROBOT))
+
+
+def robot_record(env_kwargs: dict) -> dict:
+    """The robot a run drove, for ladder.json and the tables' captions: its
+    name, top speed and the v_pref the policy was told (capped at it)."""
+    config = EnvConfig(**env_kwargs)
+    return {"name": config.robot_spec.name, "model": config.robot_model,
+            "top_speed": config.robot_spec.top_speed, "v_pref": config.robot.v_pref}
+
+
 def plan(rungs, env_kwargs: dict, footprint: bool) -> list[PlannedRung]:
     """The rungs as the policy runs them; one whose env equals an earlier
     rung's points to it instead of being played twice."""
@@ -63,7 +76,7 @@ def plan(rungs, env_kwargs: dict, footprint: bool) -> list[PlannedRung]:
         raise ValueError(f"rung names must differ, got {names}")
     planned, seen = [], {}
     for preset in rungs:
-        rung = for_policy(preset, footprint)
+        rung = for_policy(preset, footprint).for_robot(_robot(env_kwargs))
         kwargs = {**env_kwargs, **rung.env_kwargs()}
         config = EnvConfig(**kwargs)  # a bad combination fails here, before any run
         key = repr(config)
@@ -148,6 +161,7 @@ def run_ladder(policy: str, policy_kwargs: dict, env_kwargs: dict, seeds: list[i
         "identity": next(iter(specs.values())).identity,
         "env_kwargs": env_kwargs,
         "humans": env_kwargs.get("n_humans", 5),
+        "robot": robot_record(env_kwargs),
         "robot_visible": bool(env_kwargs.get("robot_visible", False)),
         "footprint": {"uses_true_radius": uses_footprint, "why": why},
         "cases": len(seeds),

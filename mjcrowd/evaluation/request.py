@@ -133,6 +133,7 @@ RUN_FLAGS = (
 )
 
 _ENV_FLAG_NAMES = {"n_humans": "humans"}  # field -> flag, where they differ
+_ENV_FLAG_ALIASES = {"robot_model": ("robot",)}  # more spellings of a field's flag (the issue's --robot)
 _ENV_CHOICES = {
     "scenario": SCENARIOS,
     "world": WORLDS,
@@ -157,7 +158,8 @@ _ENV_HELP = {
     "footprint": "the robot's disc is the chassis's circumscribed radius (≈ 0.42 m); success keeps 0.3 m",
     "actuation_delay": "s, a new next point reaches the tracking layer this late (whole 10 ms ticks)",
     "observation_delay": "s, the policy sees the world as it was this long ago (whole 0.05 s scans)",
-    "robot_model": "the robot (mjcrowd.robots): scout_mini, package.module:attr or an entry point of mjcrowd.robots",
+    "robot_model": "the robot (mjcrowd.robots): scout_mini (the default), kobuki, package.module:attr or an entry "
+                   "point of mjcrowd.robots; v_pref is capped at its top speed (the Kobuki's 0.7 m/s)",
     "crowd": "the humans' model (mjcrowd.humans): orca, package.module:attr or an entry point of mjcrowd.crowds",
 }
 _SCALAR_TYPES = (int, float, bool, str)
@@ -193,7 +195,7 @@ def _env_flags() -> tuple[Flag, ...]:
         if field.name in RUNG_FIELDS:
             help_text += " (default: the --rung's, else the command's own; EnvConfig: {})".format(field.default)
             default = None
-        aliases = (field.name,) if name != field.name else ()
+        aliases = ((field.name,) if name != field.name else ()) + _ENV_FLAG_ALIASES.get(field.name, ())
         flags.append(Flag(name, kind, default, help_text, choices=_ENV_CHOICES.get(field.name), aliases=aliases,
                           group="env"))
     flags += [
@@ -351,9 +353,11 @@ def env_kwargs(values) -> dict:
     """EnvConfig arguments: the flags, over the --rung's values, over the defaults."""
     from mjcrowd.config import RandomisationConfig
     from mjcrowd.perception.config import PerceptionConfig
+    from mjcrowd.robots import DEFAULT_ROBOT, robot_spec
     from mjcrowd.rungs import for_policy, get_rung
 
-    rung = None if getattr(values, "rung", None) is None else get_rung(values.rung)
+    robot = robot_spec(getattr(values, "robot_model", None) or DEFAULT_ROBOT)
+    rung = None if getattr(values, "rung", None) is None else get_rung(values.rung).for_robot(robot)
     if rung is not None and getattr(values, "footprint", None) is None:
         rung = for_policy(rung, _policy_uses_footprint(values))
     base = {} if rung is None else rung.env_kwargs()
@@ -367,7 +371,8 @@ def env_kwargs(values) -> dict:
     for name, flag, config in (("randomisation", "randomised", RandomisationConfig),
                                ("perception", "perception", PerceptionConfig)):
         on = getattr(values, flag, None)
-        value = base.get(name) if on is None else (config() if on else None)
+        make = (lambda: RandomisationConfig.for_robot(robot)) if config is RandomisationConfig else config
+        value = base.get(name) if on is None else (make() if on else None)
         if value is not None or name in base:
             kwargs[name] = value
     if rung is None and getattr(values, "footprint", None) is None and _is_trained(values):

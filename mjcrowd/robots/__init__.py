@@ -1,7 +1,7 @@
 """Robots: ``RobotSpec`` (``base``), the robot registry, and one package per robot.
 
 ``robot_spec(name)`` resolves a name as every registry does
-(``mjcrowd.registry``): a built-in (``"scout_mini"``), ``"package.module:attr"``
+(``mjcrowd.registry``): a built-in (``"scout_mini"``, ``"kobuki"``), ``"package.module:attr"``
 or an entry point in the group ``mjcrowd.robots``. The name stands for a
 factory called without arguments that returns a ``RobotSpec``.
 """
@@ -12,7 +12,11 @@ from mjcrowd.registry import Registry, RegistryError
 from mjcrowd.robots.base import DriveController, PointTracker, RobotSpec
 
 DEFAULT_ROBOT = "scout_mini"
-ROBOTS = Registry("robot", "mjcrowd.robots", {"scout_mini": "mjcrowd.robots.scout_mini.spec:scout_mini"})
+ROBOTS = Registry("robot", "mjcrowd.robots", {
+    "scout_mini": "mjcrowd.robots.scout_mini.spec:scout_mini",
+    "kobuki": "mjcrowd.robots.kobuki.spec:kobuki_base",
+})
+BUILT_IN_ROBOTS = ("scout_mini", "kobuki")
 
 
 def robot_spec(name: str = DEFAULT_ROBOT) -> RobotSpec:
@@ -23,4 +27,4 @@ def robot_spec(name: str = DEFAULT_ROBOT) -> RobotSpec:
     return spec
 
 
-__all__ = ["DEFAULT_ROBOT", "ROBOTS", "DriveController", "PointTracker", "RobotSpec", "robot_spec"]
+__all__ = ["BUILT_IN_ROBOTS", "DEFAULT_ROBOT", "ROBOTS", "DriveController", "PointTracker", "RobotSpec", "robot_spec"]

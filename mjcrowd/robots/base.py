@@ -15,6 +15,7 @@ or an entry point in the group ``mjcrowd.robots``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -84,6 +85,17 @@ class RobotSpec:
     tracking: Any
     drive_controller: Callable[[Any], DriveController]
     point_tracker: Callable[[Any], PointTracker]
+    # m/s, the fastest the base drives (its tracking layer's v limit): the
+    # protocol's v_pref (1 m/s) is capped at it (EnvConfig.robot's default),
+    # so a slower base is told its own top speed rather than asked for more.
+    top_speed: float = math.inf
+    # kg, the rated payload: the +randomised rung draws up to it
+    # (RandomisationConfig.payload_mass's default).
+    payload_mass_max: float = 0.0
+    # The base's shape seen from above, in the root body's frame (x forward):
+    # mjcrowd.robots.footprint.Circle or OrientedBox. None: the disc of
+    # footprint_radius. EnvConfig.footprint_shape uses it.
+    footprint: Any = None
 
     def __post_init__(self) -> None:
         require(isinstance(self.name, str) and self.name and "/" not in self.name,
@@ -97,6 +109,9 @@ class RobotSpec:
         positive(f"robot {self.name}: height", self.height)
         require(callable(self.drive_controller) and callable(self.point_tracker),
                 f"robot {self.name}: drive_controller and point_tracker must be factories")
+        require(isinstance(self.top_speed, (int, float)) and self.top_speed > 0,
+                f"robot {self.name}: top_speed must be a positive number (inf: no cap), got {self.top_speed!r}")
+        non_negative(f"robot {self.name}: payload_mass_max", self.payload_mass_max)
 
     def attached(self, element: str) -> str:
         """An element's name once the scene has attached the model: ``"<name>/<element>"``."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from mjcrowd.robots.base import RobotSpec
+from mjcrowd.robots.footprint import OrientedBox
 from mjcrowd.robots.scout_mini import constants as scout
 from mjcrowd.robots.scout_mini.tracking import PointTracker, TrackingConfig, TrackingController
 
@@ -13,6 +14,9 @@ TOP_PLATE_HEIGHT = 0.165
 # Not found for the SCOUT MINI (DESIGN.md): 0.45 m above base_link puts the
 # LiDAR's slice above every robot geom and through the humans' torsos.
 LIDAR_MOUNT_HEIGHT = 0.45
+# The SCOUT MINI's rated payload (AgileX's figure as quoted in the ladder
+# issue; not re-checked here): the +randomised rung's payload range.
+PAYLOAD_MASS_MAX = 10.0
 
 SCOUT_MINI = RobotSpec(
     name="scout_mini",
@@ -31,6 +35,9 @@ SCOUT_MINI = RobotSpec(
     tracking=TrackingConfig(),
     drive_controller=TrackingController,
     point_tracker=PointTracker,
+    top_speed=TrackingConfig().robot_v_max,
+    payload_mass_max=PAYLOAD_MASS_MAX,
+    footprint=OrientedBox(half_length=scout.FOOTPRINT[0] / 2, half_width=scout.FOOTPRINT[1] / 2),
 )
 
 

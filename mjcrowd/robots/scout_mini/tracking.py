@@ -324,9 +324,10 @@ class TwistTracker:
         omega_error = command[1] - twist[1]
         v_ref = command[0] + cfg.twist_v.kp * v_error + self._v_integral
         omega_ref = command[1] + cfg.twist_omega.kp * omega_error + self._omega_integral
-        wheels = skid_steer_wheel_speeds(v_ref, omega_ref, self.drive)
+        wheels = self.mix(v_ref, omega_ref)
         # Anti-windup: hold the integrals while a wheel sits at its limit.
-        # (Left and right pairs are equal: two Python abs calls are cheaper
+        # (wheels[0] and wheels[1] are a left and a right wheel, and the
+        # others repeat them: two Python abs calls are cheaper
         # than numpy on a 4-vector, and this runs 100 times per second per env.)
         if max(abs(wheels[0]), abs(wheels[1])) < self.drive.wheel_speed_max * (1.0 - 1e-9):
             self._v_integral = _clip(
@@ -338,14 +339,21 @@ class TwistTracker:
             )
         return wheels
 
+    def mix(self, v: float, omega: float) -> np.ndarray:
+        """Body twist -> the drive's wheel speeds, left first (a base with
+        other wheels overrides this; ``mjcrowd.robots.kobuki.drive``)."""
+        return skid_steer_wheel_speeds(v, omega, self.drive)
+
 
 class TrackingController:
     """Both loops together: target point -> wheel speed targets, once per control tick."""
 
+    twist_tracker = TwistTracker  # the inner loop's class (a base with other wheels sets its own)
+
     def __init__(self, config: TrackingConfig = TrackingConfig(), drive: SkidSteer = SkidSteer()) -> None:
         self.config = config
         self.point = PointTracker(config)
-        self.twist = TwistTracker(config, drive)
+        self.twist = self.twist_tracker(config, drive)
 
     def reset(self) -> None:
         self.point.reset()
