@@ -1,10 +1,11 @@
-"""Step response of the PID tracking layer on the MuJoCo SCOUT-MINI-like base.
+"""Step response of the PID tracking layer on a MuJoCo robot (the SCOUT-MINI-like base by default).
 
 Drives the robot from rest to a point 1 m ahead, 1 m behind and 1 m to the
 left, prints rise time (10 -> 90 % of the distance), settling time (inside
-2 cm for good), overshoot and final error, and saves docs/step_response.png.
+2 cm for good), overshoot and final error, and saves docs/step_response.png
+(docs/step_response_<robot>.png for another robot).
 
-    python benchmarks/step_response.py [--duration 4] [--out docs/step_response.png]
+    python benchmarks/step_response.py [--robot scout_mini|kobuki] [--duration 4] [--out PNG]
 """
 
 from __future__ import annotations
@@ -21,25 +22,32 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mjcrowd.geometry import yaw_from_quat  # noqa: E402
-from mjcrowd.robots.scout_mini.tracking import TrackingConfig, TrackingController  # noqa: E402
+from mjcrowd.robots import DEFAULT_ROBOT, RobotSpec, robot_spec  # noqa: E402
+from mjcrowd.robots.kobuki import constants as kobuki  # noqa: E402
 from mjcrowd.robots.scout_mini import constants as scout  # noqa: E402
+
+# Each built-in robot's constants: its scene.xml and sensor names.
+CONSTANTS = {"scout_mini": scout, "kobuki": kobuki}
 
 TARGETS = {"1 m ahead": (1.0, 0.0), "1 m behind": (-1.0, 0.0), "1 m left": (0.0, 1.0)}
 SETTLE_BAND = 0.02  # m
 
 
-def simulate(target, duration: float, config: TrackingConfig) -> dict[str, np.ndarray]:
-    model = mujoco.MjModel.from_xml_path(str(scout.SCENE_XML_PATH))
+def simulate(target, duration: float, robot: RobotSpec, config=None) -> dict[str, np.ndarray]:
+    """The robot's tracking layer (``config``, default its own) driving its scene.xml to ``target``."""
+    config = robot.tracking if config is None else config
+    c = CONSTANTS[robot.name]
+    model = mujoco.MjModel.from_xml_path(str(c.SCENE_XML_PATH))
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key(scout.HOME_KEYFRAME).id)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(c.HOME_KEYFRAME).id)
     mujoco.mj_forward(model, data)
-    controller = TrackingController(config)
+    controller = robot.drive_controller(config)
     substeps = round(config.dt / model.opt.timestep)
     rows = []
     for _ in range(round(duration / config.dt)):
-        x, y = data.sensor(scout.POS_SENSOR).data[:2]
-        yaw = yaw_from_quat(data.sensor(scout.QUAT_SENSOR).data)
-        twist = (data.sensor(scout.LINVEL_SENSOR).data[0], data.sensor(scout.ANGVEL_SENSOR).data[2])
+        x, y = data.sensor(c.POS_SENSOR).data[:2]
+        yaw = yaw_from_quat(data.sensor(c.QUAT_SENSOR).data)
+        twist = (data.sensor(c.LINVEL_SENSOR).data[0], data.sensor(c.ANGVEL_SENSOR).data[2])
         data.ctrl[:] = controller.wheel_speeds((x, y, yaw), twist, target)
         v_command, omega_command = controller.point.last_command
         rows.append((data.time, x, y, yaw, *twist, v_command, omega_command))
@@ -69,7 +77,7 @@ def step_metrics(log: dict[str, np.ndarray], target) -> dict[str, float]:
     return dict(rise_s=rise, settle_s=settle, overshoot_m=max(0.0, along.max() - start), final_error_m=error[-1])
 
 
-def plot(logs: dict[str, dict], out: Path) -> None:
+def plot(logs: dict[str, dict], out: Path, title: str) -> None:
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     for (name, log), color in zip(logs.items(), ("C0", "C1", "C2")):
         target = TARGETS[name]
@@ -85,7 +93,7 @@ def plot(logs: dict[str, dict], out: Path) -> None:
     axes[1].set_ylabel("v (m/s)\nsolid measured, dashed command")
     axes[2].set_ylabel("ω (rad/s)")
     axes[2].set_xlabel("time (s)")
-    fig.suptitle("PID tracking layer, SCOUT-MINI-like base in MuJoCo")
+    fig.suptitle(title)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
@@ -95,19 +103,25 @@ def plot(logs: dict[str, dict], out: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=4.0, help="seconds simulated per target")
-    parser.add_argument("--out", type=Path, default=Path("docs/step_response.png"))
+    parser.add_argument("--robot", default=DEFAULT_ROBOT, choices=tuple(CONSTANTS), help="the robot (mjcrowd.robots)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="the plot (default: docs/step_response.png, docs/step_response_<robot>.png for another)")
     args = parser.parse_args()
-    config = TrackingConfig()
-    logs = {name: simulate(target, args.duration, config) for name, target in TARGETS.items()}
-    print(f"control {config.control_rate_hz:g} Hz, v_max {config.v_max} m/s, settle band {SETTLE_BAND} m")
+    robot = robot_spec(args.robot)
+    out = args.out or Path("docs/step_response.png" if args.robot == DEFAULT_ROBOT else f"docs/step_response_{args.robot}.png")
+    config = robot.tracking
+    logs = {name: simulate(target, args.duration, robot) for name, target in TARGETS.items()}
+    print(f"{robot.name}: control {config.control_rate_hz:g} Hz, v_max {config.v_max} m/s, "
+          f"ω_max {config.omega_max:.3g} rad/s, settle band {SETTLE_BAND} m")
     for name, log in logs.items():
         m = step_metrics(log, TARGETS[name])
         print(
             f"{name:11s} rise {m['rise_s']:.2f} s  settle {m['settle_s']:.2f} s  "
             f"overshoot {m['overshoot_m'] * 100:.1f} cm  final error {m['final_error_m'] * 100:.1f} cm"
         )
-    plot(logs, args.out)
-    print(f"saved {args.out}")
+    names = {"scout_mini": "SCOUT-MINI-like skid-steer base", "kobuki": "Kobuki-like differential drive"}
+    plot(logs, out, f"PID tracking layer, {names.get(robot.name, robot.name)} in MuJoCo")
+    print(f"saved {out}")
 
 
 if __name__ == "__main__":

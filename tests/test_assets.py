@@ -310,3 +310,88 @@ def test_human_pushes_a_free_robot_without_passing_through():
     assert np.max(log[after, 2]) < 0.85  # slowed by the contact
     assert np.max(gap[after]) < 0.02  # stays against the robot: they move together
     assert log[-1, 3] > 0.5  # the robot was pushed
+
+
+# -- the Kobuki-like base (assets/kobuki) ---------------------------------------------
+
+from mjcrowd.robots.kobuki import constants as kobuki  # noqa: E402
+from mjcrowd.robots.kobuki.spec import KOBUKI  # noqa: E402
+
+
+def test_the_globs_find_the_kobuki():
+    assert "kobuki" in {path.name for path in ASSET_FOLDERS}
+    assert "kobuki/scene.xml" in {_name(path) for path in SCENE_FILES}
+    assert KOBUKI.mjcf == kobuki.XML_PATH and KOBUKI.mjcf.is_file()
+
+
+def test_kobuki_constants_match_the_model():
+    model = mujoco.MjModel.from_xml_path(str(kobuki.XML_PATH))
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.body(kobuki.ROOT_BODY).subtreemass[0] == pytest.approx(kobuki.MASS)
+    left, right = (model.body(name).pos for name in kobuki.WHEELS)
+    assert left[1] - right[1] == pytest.approx(kobuki.TRACK) and left[1] > 0
+    assert left[0] == right[0] == 0.0  # the axle through the root: turning in place spins about it
+    for name in kobuki.WHEELS:
+        assert model.geom(f"{name}_collision").size[0] == pytest.approx(kobuki.WHEEL_RADIUS)
+        assert 2 * model.geom(f"{name}_visual").size[1] == pytest.approx(kobuki.WHEEL_WIDTH)
+    assert [model.actuator(i).name for i in range(model.nu)] == list(kobuki.WHEEL_ACTUATORS)
+    assert [model.joint(model.actuator(i).trnid[0]).name for i in range(model.nu)] == list(kobuki.WHEEL_JOINTS)
+    np.testing.assert_allclose(model.actuator_ctrlrange, [[-kobuki.WHEEL_SPEED_MAX, kobuki.WHEEL_SPEED_MAX]] * 2)
+    np.testing.assert_allclose(model.actuator_forcerange, [[-kobuki.WHEEL_TORQUE_MAX, kobuki.WHEEL_TORQUE_MAX]] * 2)
+    for sensor in (kobuki.POS_SENSOR, kobuki.QUAT_SENSOR, kobuki.LINVEL_SENSOR, kobuki.ANGVEL_SENSOR):
+        model.sensor(sensor)
+    model.site(kobuki.CHASSIS_SITE), model.camera(kobuki.CHASE_CAMERA), model.joint(kobuki.ROOT_JOINT)
+    # The round body: the spec sheet's diameter, clearance and height above the floor.
+    body, root_z = model.geom(kobuki.BODY_GEOM), model.body(kobuki.ROOT_BODY).pos[2]
+    assert body.size[0] == pytest.approx(kobuki.RADIUS) == pytest.approx(KOBUKI.footprint_radius)
+    assert root_z + body.pos[2] + body.size[1] == pytest.approx(kobuki.HEIGHT)
+    assert root_z + body.pos[2] - body.size[1] == pytest.approx(kobuki.GROUND_CLEARANCE)
+    assert root_z == pytest.approx(kobuki.WHEEL_RADIUS)
+    assert KOBUKI.payload_height == pytest.approx(body.pos[2] + body.size[1])
+    # Casters fore and aft, low friction that wins over the floor's (priority), just clear of the floor.
+    for name, sign in zip(kobuki.CASTERS, (1, -1)):
+        caster = model.geom(name)
+        assert caster.pos[0] == pytest.approx(sign * kobuki.CASTER_OFFSET)
+        assert caster.priority[0] > 0 and caster.friction[0] < 0.05
+        assert 0 < root_z + caster.pos[2] - caster.size[0] <= 0.001
+    mujoco.MjModel.from_xml_path(str(kobuki.SCENE_XML_PATH)).camera(kobuki.TOP_DOWN_CAMERA)
+
+
+def _kobuki_scene():
+    model = mujoco.MjModel.from_xml_path(str(kobuki.SCENE_XML_PATH))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(kobuki.HOME_KEYFRAME).id)
+    return model, data
+
+
+def _kobuki_drive(left, right, seconds):
+    model, data = _kobuki_scene()
+    data.ctrl[:] = [left, right]
+    mujoco.mj_step(model, data, round(seconds / model.opt.timestep))
+    twist = data.sensor(kobuki.LINVEL_SENSOR).data[0], data.sensor(kobuki.ANGVEL_SENSOR).data[2]
+    return data, twist
+
+
+def test_kobuki_rests_on_its_wheels_not_its_casters():
+    model, data = _kobuki_scene()
+    mujoco.mj_step(model, data, 500)
+    touching = {model.geom(data.contact[i].geom2).name for i in range(data.ncon)}
+    touching |= {model.geom(data.contact[i].geom1).name for i in range(data.ncon)}
+    assert {f"{w}_collision" for w in kobuki.WHEELS} <= touching
+    assert not touching & set(kobuki.CASTERS)
+
+
+def test_kobuki_drives_straight_at_top_speed():
+    _, (v, omega) = _kobuki_drive(kobuki.WHEEL_SPEED_MAX, kobuki.WHEEL_SPEED_MAX, 1.0)
+    assert v == pytest.approx(kobuki.V_MAX, rel=0.02) and abs(omega) < 1e-6
+
+
+@pytest.mark.parametrize("omega", [1.0, kobuki.OMEGA_MAX])
+def test_kobuki_turns_in_place_at_almost_the_no_slip_rate(omega):
+    """The casters roll: open-loop turning with the geometric track reaches
+    within 2 % of the command (the SCOUT MINI reaches 40 %)."""
+    rim = 0.5 * kobuki.EFFECTIVE_TRACK * omega / kobuki.WHEEL_RADIUS
+    data, (v, measured) = _kobuki_drive(-rim, rim, 1.0)
+    assert measured == pytest.approx(omega, rel=0.02) and abs(v) < 1e-3
+    assert np.hypot(*data.qpos[:2]) < 1e-3  # on the spot

@@ -33,9 +33,13 @@ def tracking_config() -> TrackingConfig:
     limits (v_max = robot_v_max = its 0.7 m/s top speed, 180 °/s) and the
     gains tuned with ``benchmarks/step_response.py --robot kobuki``
     (docs/step_response_kobuki.png)."""
+    # Swept distance kp 2/4/6 x heading kp 4/8/12 (step_response.py): kp 2
+    # settles 0.9 s later, 6 no faster than 4; heading 4 settles the point
+    # 1 m abeam in 2.35 s (8: 2.52, 12: 2.88: the 180 °/s limit and the
+    # angular slew make a stiffer loop overshoot its turn).
     return TrackingConfig(
         distance=PidGains(kp=4.0, kd=0.1),
-        heading=PidGains(kp=8.0, kd=0.1),
+        heading=PidGains(kp=4.0, kd=0.1),
         v_max=kobuki.V_MAX,
         robot_v_max=kobuki.V_MAX,
         omega_max=kobuki.OMEGA_MAX,
