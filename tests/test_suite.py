@@ -13,12 +13,17 @@ from gymnasium.utils.env_checker import check_env
 
 from mjcrowd.config import REWARDS, SCENARIOS, WORLDS
 from mjcrowd.env import CrowdNavEnv
+from mjcrowd.robots import BUILT_IN_ROBOTS, DEFAULT_ROBOT, robot_spec
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*DISPLAY:UserWarning")  # dm_control probes GLFW
 
 SUITE = [
     pytest.param({"world": w, "scenario": s, "reward": r}, id=f"{w}-{s}-{r}")
     for w, s, r in itertools.product(WORLDS, SCENARIOS, REWARDS)
+] + [
+    # Every robot on every world (the default robot's are the entries above).
+    pytest.param({"world": w, "robot_model": robot}, id=f"{w}-{robot}")
+    for w, robot in itertools.product(WORLDS, BUILT_IN_ROBOTS) if robot != DEFAULT_ROBOT
 ]
 STEPS = 12  # a few seconds of motion: enough for the crowd to interact
 N_HUMANS = 4
@@ -103,3 +108,30 @@ class TestSuite:
         assert reset_info.keys() == step_info.keys()
         assert reset_info["event"] == "running" and reset_info["time"] == 0.0
         assert reset_info["reward_terms"].keys() == step_info["reward_terms"].keys()
+
+
+@pytest.mark.parametrize("robot", BUILT_IN_ROBOTS)
+@pytest.mark.parametrize("world", WORLDS)
+def test_the_robot_spec_holds_in_every_world(robot, world):
+    """The env drives the robot it names: v_pref capped at its top speed (and
+    so the action bound), its footprint radius with footprint=True, its
+    tracking layer's limits, and in MuJoCo its own actuators."""
+    spec = robot_spec(robot)
+    env = CrowdNavEnv(n_humans=2, world=world, robot_model=robot, footprint=True)
+    obs, _ = env.reset(seed=1000)
+    v_pref = min(1.0, spec.top_speed)
+    assert env.config.robot.v_pref == v_pref and obs["v_pref"][0] == v_pref
+    np.testing.assert_allclose(env.action_space.high, v_pref * env.config.dt)
+    assert env.config.robot_body_radius == spec.footprint_radius
+    assert env.config.tracking == spec.tracking
+    speeds = []
+    for _ in range(8):  # ahead at the action bound: no world drives faster than the robot can
+        before = env.world.state.robot_position.copy()
+        obs, *_ = env.step(np.array([0.0, 1.0]) * env.action_space.high)
+        speeds.append(np.hypot(*(env.world.state.robot_position - before)) / env.config.dt)
+    assert max(speeds) <= spec.top_speed * 1.02
+    if world == "mujoco":
+        model = env.world.model
+        assert [model.actuator(i).name for i in range(model.nu) if model.actuator(i).name.startswith(spec.name + "/")] \
+            == [spec.attached(a) for a in spec.actuators]
+    env.close()
