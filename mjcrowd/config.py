@@ -266,6 +266,13 @@ class EnvConfig:
     # scenario generation (the same cases) nor the success tolerance (within
     # robot.radius of the goal, the protocol's 0.3 m).
     footprint: bool = False
+    # With footprint, kinematic worlds: the collision check and the discomfort
+    # gap use the robot's shape (RobotSpec.footprint: the SCOUT MINI's box,
+    # the Kobuki's circle; mjcrowd.worlds.shape_gap), sampled over the step,
+    # instead of its circumscribed disc. The observation keeps the disc's
+    # radius (robot_body_radius) for policies that read one. A named option:
+    # off by default, so the default is the disc, bit for bit.
+    footprint_shape: bool = False
     # Ladder +delay (s): a new next point reaches the tracking layer this late
     # and the previous one runs meanwhile (unicycle and MuJoCo worlds; 0 = off;
     # whole tracking ticks, under one control step). Rung value: DEFAULT_ACTUATION_DELAY.
@@ -308,6 +315,10 @@ class EnvConfig:
         _require(isinstance(self.orca, OrcaConfig), "orca must be an OrcaConfig")
         _require(isinstance(self.robot_visible, bool), "robot_visible must be a bool")
         _require(isinstance(self.footprint, bool), "footprint must be a bool")
+        _require(isinstance(self.footprint_shape, bool), "footprint_shape must be a bool")
+        _require(not self.footprint_shape or (self.footprint and self.world in KINEMATIC_WORLDS),
+                 "footprint_shape needs footprint and a kinematic world (holonomic or unicycle); "
+                 "a physical world has the shape's contacts already")
         _positive("time_limit", self.time_limit)
         _positive("dt", self.dt)
         _require(

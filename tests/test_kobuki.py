@@ -130,3 +130,40 @@ def test_footprint_shapes_give_the_gap_to_a_human_disc():
     assert robot_spec("kobuki").footprint == Circle(kobuki.RADIUS)
     scout = robot_spec("scout_mini")
     assert scout.footprint.circumscribed_radius == pytest.approx(scout.footprint_radius)
+
+
+def _world_gaps(world_name, robot, shape, steps=12):
+    """Each step's per-human gaps of a kinematic world on test case 0, the
+    robot heading at a fixed point sequence, the humans walking straight."""
+    from mjcrowd.scenarios import make_scenario
+    from mjcrowd.worlds import make_world
+
+    config = EnvConfig(world=world_name, robot_model=robot, footprint=True, footprint_shape=shape, n_humans=5)
+    world = make_world(world_name, config)
+    scenario = make_scenario(1000, config.scenario_config(), config.robot, config.human)
+    state = world.reset(scenario)
+    rng = np.random.default_rng(7)
+    gaps = []
+    for _ in range(steps):
+        point = state.robot_position + rng.uniform(-0.15, 0.15, 2)
+        velocities = (np.array([0.0, -4.0]) - state.human_positions) * 0.2
+        gaps.append(world.step(point, velocities).min_gap)
+        state = world.state
+    return np.array(gaps)
+
+
+@pytest.mark.parametrize("world", ["holonomic", "unicycle"])
+def test_the_shape_check_never_sees_less_room_than_the_disc_and_the_box_sees_more(world):
+    disc, box = _world_gaps(world, "scout_mini", False), _world_gaps(world, "scout_mini", True)
+    assert np.all(box >= disc - 1e-9)  # the box lies inside its circumscribed disc
+    assert np.any(box > disc + 0.05)  # and is narrower than it at the sides
+    circle_disc, circle = _world_gaps(world, "kobuki", False), _world_gaps(world, "kobuki", True)
+    np.testing.assert_allclose(circle, circle_disc, atol=0.02)  # a round base: the disc, sampled
+
+
+def test_footprint_shape_is_a_named_option_for_kinematic_worlds():
+    assert EnvConfig().footprint_shape is False
+    with pytest.raises(ValueError, match="footprint_shape needs footprint"):
+        EnvConfig(footprint_shape=True)
+    with pytest.raises(ValueError, match="footprint_shape needs footprint"):
+        EnvConfig(world="mujoco", footprint=True, footprint_shape=True)

@@ -156,6 +156,8 @@ _ENV_HELP = {
     "circle_radius": "circle_crossing radius in m",
     "square_width": "square_crossing width in m",
     "footprint": "the robot's disc is the chassis's circumscribed radius (≈ 0.42 m); success keeps 0.3 m",
+    "footprint_shape": "with --footprint, kinematic worlds: collisions and discomfort use the robot's shape "
+                       "(the SCOUT MINI's box, the Kobuki's circle), not its circumscribed disc",
     "actuation_delay": "s, a new next point reaches the tracking layer this late (whole 10 ms ticks)",
     "observation_delay": "s, the policy sees the world as it was this long ago (whole 0.05 s scans)",
     "robot_model": "the robot (mjcrowd.robots): scout_mini (the default), kobuki, package.module:attr or an entry "

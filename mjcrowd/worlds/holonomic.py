@@ -13,6 +13,7 @@ import numpy as np
 from mjcrowd.scenarios import Scenario
 from mjcrowd.geometry import closest_approach
 from mjcrowd.worlds.base import StepReport, World, WorldState
+from mjcrowd.worlds.shape_gap import holonomic_step_gaps, robot_shape
 
 
 class HolonomicWorld(World):
@@ -20,6 +21,8 @@ class HolonomicWorld(World):
         self.dt = config.dt
         self._robot_radius = config.robot_body_radius
         self._human_radius = config.human.radius
+        # EnvConfig.footprint_shape: the robot's shape instead of its disc (mjcrowd.worlds.shape_gap).
+        self._shape = robot_shape(config) if config.footprint_shape else None
         self._state: WorldState | None = None
 
     def reset(self, scenario: Scenario) -> WorldState:
@@ -58,6 +61,10 @@ class HolonomicWorld(World):
             human_velocities=np.asarray(human_velocities, dtype=float),
             human_radii=s.human_radii,
         )
+        if self._shape is not None:
+            return StepReport(min_gap=holonomic_step_gaps(
+                self._shape, s.robot_position, np.asarray(next_point, dtype=float), heading, s.human_positions,
+                human_positions, s.human_radii))
         return StepReport(min_gap=centre - s.robot_radius - s.human_radii)
 
     @property

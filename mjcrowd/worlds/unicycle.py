@@ -49,6 +49,7 @@ from mjcrowd.geometry import closest_approach, wrap_angle
 from mjcrowd.robots.reference import line_references, ticks_per_step
 from mjcrowd.scenarios import Scenario
 from mjcrowd.worlds.base import StepReport, World, WorldState
+from mjcrowd.worlds.shape_gap import min_gaps, robot_shape
 from mjcrowd.worlds.delay import actuation_delay_ticks, tracked_points
 
 
@@ -75,6 +76,8 @@ class UnicycleWorld(World):
         self._feedforward = tracking.feedforward
         self._robot_radius = float(config.robot_body_radius)
         self._human_radius = float(config.human.radius)
+        # EnvConfig.footprint_shape: the robot's shape instead of its disc (mjcrowd.worlds.shape_gap).
+        self._shape = robot_shape(config) if config.footprint_shape else None
         # Fraction of the step done after each tick; exactly 1.0 at the end.
         self._fractions = np.arange(self.control_ticks + 1) / self.control_ticks
         self._trace: np.ndarray | None = None
@@ -150,6 +153,10 @@ class UnicycleWorld(World):
         # sampled; the last row is its end position bit for bit.
         human_step = human_velocities * self.dt
         humans = s.human_positions + self._fractions[:, None, None] * human_step  # (ticks + 1, N, 2)
+        if self._shape is not None:
+            self._steps += 1
+            self._state = self._make_state(human_velocities, s.human_positions + human_step)
+            return StepReport(min_gap=min_gaps(self._shape, trace[:, :3], humans, self._human_radii))
         relative = humans - trace[:, None, :2]
         n = len(human_velocities)
         centre = closest_approach(relative[:-1].reshape(-1, 2), relative[1:].reshape(-1, 2))
