@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mjcrowd.robots import DEFAULT_ROBOT
+
 DISPLAY_NAMES = {"orca": "ORCA", "sarl": "SARL", "rgl": "RGL", "sacgnn": "SACGNN", "h-sacgnn": "H-SACGNN",
                  "sh-sacgnn": "SH-SACGNN", "straight": "straight to goal"}
 WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
@@ -35,6 +37,9 @@ def ladder_label(run: dict) -> str:
     label = policy_label(run["policy"], run["policy_kwargs"])
     if run.get("robot_visible"):
         label += " (robot visible)"
+    robot = (run.get("robot") or {}).get("name")
+    if robot and robot != DEFAULT_ROBOT:
+        label += f" on {robot}"
     return label
 
 

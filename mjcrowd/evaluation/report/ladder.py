@@ -39,7 +39,16 @@ def _caption(run: dict) -> str:
     what = "each factor alone vs bare-mujoco" if run["mode"] == "factors" else "each rung vs the one before"
     return (f"sim-to-real ladder: {ladder_label(run)}, {run['humans']} humans, {run['cases']} cases "
             f"(seeds {run['seeds'][0]}-{run['seeds'][1]}); Δ: {what}, paired by case; "
-            f"robot radius: {run['footprint']['why']}")
+            f"robot radius: {run['footprint']['why']}{_robot_note(run)}")
+
+
+def _robot_note(run: dict) -> str:
+    """The robot and the v_pref it was told (ladder.json's "robot"; older files have none)."""
+    robot = run.get("robot")
+    if not robot:
+        return ""
+    return (f"; robot {robot['name']}, v_pref {robot['v_pref']:g} m/s "
+            f"(its top speed {robot['top_speed']:g} m/s)")
 
 
 def format_ladder_table(run: dict) -> str:
