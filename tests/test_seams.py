@@ -24,8 +24,8 @@ from mjcrowd.worlds.holonomic import HolonomicWorld
 # -- robots ---------------------------------------------------------------------------
 
 
-def test_the_scout_mini_is_the_default_and_only_builtin_robot():
-    assert ROBOTS.builtin_names() == ("scout_mini",) and DEFAULT_ROBOT == "scout_mini"
+def test_the_scout_mini_is_the_default_of_the_builtin_robots():
+    assert ROBOTS.builtin_names() == ("kobuki", "scout_mini") and DEFAULT_ROBOT == "scout_mini"
     assert robot_spec() is SCOUT_MINI and EnvConfig().robot_spec is SCOUT_MINI
     assert EnvConfig().tracking == SCOUT_MINI.tracking
     assert EnvConfig(footprint=True).robot_body_radius == SCOUT_MINI.footprint_radius
@@ -82,8 +82,8 @@ def test_the_spec_factories_give_its_tracking_layer():
 
 def test_a_robot_by_import_path_and_bad_robots_are_refused():
     assert EnvConfig(robot_model="mjcrowd.robots.scout_mini.spec:scout_mini").robot_spec is SCOUT_MINI
-    with pytest.raises(ValueError, match="unknown robot 'kobuki'; choose one of scout_mini"):
-        EnvConfig(robot_model="kobuki")
+    with pytest.raises(ValueError, match="unknown robot 'turtlebot'; choose one of kobuki, scout_mini"):
+        EnvConfig(robot_model="turtlebot")
     with pytest.raises(RegistryError, match="not a mjcrowd.robots.base.RobotSpec"):
         EnvConfig(robot_model="mjcrowd.humans.base:CROWDS.builtin_names")
     with pytest.raises(ValueError, match="tracking must be a mjcrowd.robots.scout_mini.tracking.TrackingConfig"):

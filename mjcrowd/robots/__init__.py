@@ -16,7 +16,7 @@ ROBOTS = Registry("robot", "mjcrowd.robots", {
     "scout_mini": "mjcrowd.robots.scout_mini.spec:scout_mini",
     "kobuki": "mjcrowd.robots.kobuki.spec:kobuki_base",
 })
-BUILT_IN_ROBOTS = ("scout_mini", "kobuki")
+BUILT_IN_ROBOTS = ROBOTS.builtin_names()  # what the suite test iterates
 
 
 def robot_spec(name: str = DEFAULT_ROBOT) -> RobotSpec:
