@@ -219,7 +219,8 @@ class RandomisationConfig:
     # 1.0-1.3: from wet concrete's low end to carpet's low end.
     friction: tuple[float, float] = (0.45, 1.0)
     # Payload on the top plate (kg): up to the SCOUT MINI's rated 10 kg (AgileX's
-    # figure as quoted in the ladder issue; not re-checked here).
+    # figure as quoted in the ladder issue; not re-checked here). Another
+    # robot's ranges: for_robot (up to its RobotSpec.payload_mass_max).
     payload_mass: tuple[float, float] = (0.0, 10.0)
     # Horizontal offset (m) of the payload's centre from the chassis centre,
     # uniform over a disc of this radius. Assumption: a load placed by hand
@@ -243,6 +244,13 @@ class RandomisationConfig:
         _range("wheel_torque_scale", self.wheel_torque_scale, strict=True)
         _range("human_mass", self.human_mass, strict=True)
         _range("human_force_scale", self.human_force_scale, strict=True)
+
+    @classmethod
+    def for_robot(cls, robot: RobotSpec) -> "RandomisationConfig":
+        """The default ranges with the payload up to ``robot``'s rated one
+        (the +randomised rung and --randomised on that robot; for the SCOUT
+        MINI equal to the defaults)."""
+        return cls(payload_mass=(0.0, float(robot.payload_mass_max)))
 
 
 # The built-in worlds (mjcrowd.worlds.WORLDS, the world registry, resolves
@@ -293,7 +301,10 @@ class EnvConfig:
     collision_check: str = "continuous"
     collision_source: str = "auto"
     dt: float = CONTROL_DT
-    robot: AgentConfig = AgentConfig()
+    # The robot's body in the protocol: None (the default) is CrowdNav's 0.3 m
+    # disc with v_pref = the protocol's 1 m/s capped at the robot's top speed
+    # (RobotSpec.top_speed: the Kobuki is told 0.7 m/s), set on construction.
+    robot: AgentConfig | None = None
     human: AgentConfig = AgentConfig()
     orca: OrcaConfig = OrcaConfig()
     # The "social-force" crowd's parameters (used only with crowd="social-force").
@@ -310,6 +321,13 @@ class EnvConfig:
     # scenario generation (the same cases) nor the success tolerance (within
     # robot.radius of the goal, the protocol's 0.3 m).
     footprint: bool = False
+    # With footprint, kinematic worlds: the collision check and the discomfort
+    # gap use the robot's shape (RobotSpec.footprint: the SCOUT MINI's box,
+    # the Kobuki's circle; mjcrowd.worlds.shape_gap), sampled over the step,
+    # instead of its circumscribed disc. The observation keeps the disc's
+    # radius (robot_body_radius) for policies that read one. A named option:
+    # off by default, so the default is the disc, bit for bit.
+    footprint_shape: bool = False
     # Ladder +delay (s): a new next point reaches the tracking layer this late
     # and the previous one runs meanwhile (unicycle and MuJoCo worlds; 0 = off;
     # whole tracking ticks, under one control step). Rung value: DEFAULT_ACTUATION_DELAY.
@@ -332,6 +350,8 @@ class EnvConfig:
         CROWDS.source(self.crowd)  # a name that resolves to nothing fails here, naming the choices
         if self.tracking is None:
             object.__setattr__(self, "tracking", robot.tracking)
+        if self.robot is None:
+            object.__setattr__(self, "robot", AgentConfig(v_pref=min(V_PREF, robot.top_speed)))
         _choice("collision_source", self.collision_source, COLLISION_SOURCES)
         _require(
             self.world not in KINEMATIC_WORLDS or self.collision_source in ("auto", "disc"),
@@ -351,6 +371,10 @@ class EnvConfig:
         _require(isinstance(self.social_force, SocialForceConfig), "social_force must be a SocialForceConfig")
         _require(isinstance(self.robot_visible, bool), "robot_visible must be a bool")
         _require(isinstance(self.footprint, bool), "footprint must be a bool")
+        _require(isinstance(self.footprint_shape, bool), "footprint_shape must be a bool")
+        _require(not self.footprint_shape or (self.footprint and self.world in KINEMATIC_WORLDS),
+                 "footprint_shape needs footprint and a kinematic world (holonomic or unicycle); "
+                 "a physical world has the shape's contacts already")
         _positive("time_limit", self.time_limit)
         _positive("dt", self.dt)
         _require(

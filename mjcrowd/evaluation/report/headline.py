@@ -29,6 +29,9 @@ def _factor_on(env_kwargs: dict, factor: str) -> bool:
 def _same_values(rung, env_kwargs: dict) -> bool:
     """The run's delays, randomisation and perception are the rung's own, value
     for value (either footprint: a 0.3 m policy runs a rung without it)."""
+    from mjcrowd.robots import DEFAULT_ROBOT, robot_spec
+
+    rung = rung.for_robot(robot_spec(env_kwargs.get("robot_model") or DEFAULT_ROBOT))  # its own payload range
     for footprint in (True, False):
         wanted = json.loads(json.dumps({k: asdict(v) if is_dataclass(v) else v
                                         for k, v in for_policy(rung, footprint).env_kwargs().items()}))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mjcrowd.robots import DEFAULT_ROBOT
+
 DISPLAY_NAMES = {"orca": "ORCA", "sarl": "SARL", "rgl": "RGL", "sacgnn": "SACGNN", "h-sacgnn": "H-SACGNN",
                  "sh-sacgnn": "SH-SACGNN", "straight": "straight to goal"}
 WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
@@ -39,6 +41,9 @@ def ladder_label(run: dict) -> str:
         label += f" ({crowd} humans)"
     elif run.get("robot_visible"):
         label += " (robot visible)"
+    robot = (run.get("robot") or {}).get("name")
+    if robot and robot != DEFAULT_ROBOT:
+        label += f" on {robot}"
     return label
 
 
