@@ -14,6 +14,7 @@ from typing import Any
 from mjcrowd.humans.base import CROWDS
 from mjcrowd.perception.config import PerceptionConfig, whole_periods
 from mjcrowd.robots import DEFAULT_ROBOT, RobotSpec, robot_spec
+from mjcrowd.robots.scout_mini.tracking import TRACKER_OPTIONS, with_tracker_option
 from mjcrowd.validation import MAX_EPISODE_STEPS
 from mjcrowd.validation import check_ranges as _check_ranges
 from mjcrowd.validation import choice as _choice
@@ -248,6 +249,10 @@ class EnvConfig:
     # Unicycle and physical worlds: the tracking layer of the robot; None (the
     # default) is the robot's own (RobotSpec.tracking), set here on construction.
     tracking: Any = None
+    # A named tracker option (mjcrowd.robots.scout_mini.tracking.TRACKER_OPTIONS)
+    # set over ``tracking``: "default" leaves it as it is. Unicycle and physical
+    # worlds only.
+    tracker: str = "default"
     # Ladder holonomic+footprint: the robot's body is its chassis's
     # circumscribed disc (RobotSpec.footprint_radius; the SCOUT MINI's ≈ 0.42 m) instead of robot.radius,
     # wherever the body matters: the observation's r, the humans' ORCA, the
@@ -285,6 +290,11 @@ class EnvConfig:
         tracking_type = type(robot.tracking)
         _require(isinstance(self.tracking, tracking_type),
                  f"tracking must be a {tracking_type.__module__}.{tracking_type.__name__} (robot {self.robot_model!r}'s)")
+        _choice("tracker", self.tracker, tuple(TRACKER_OPTIONS))
+        if self.tracker != "default":
+            _require(self.world != "holonomic",
+                     f"tracker {self.tracker!r} needs a world with a tracking layer (unicycle or mujoco)")
+            object.__setattr__(self, "tracking", with_tracker_option(self.tracking, self.tracker))
         _choice("reward", self.reward, REWARDS)
         _require(isinstance(self.paper_reward, PaperReward), "paper_reward must be a mjcrowd.config.PaperReward")
         _require(isinstance(self.crowdnav_reward, CrowdNavReward),

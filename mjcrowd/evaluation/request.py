@@ -41,6 +41,7 @@ from mjcrowd.evaluation.evaluate import EvalSpec, case_seeds
 from mjcrowd.policies.decision_rules import DECISION_RULES
 from mjcrowd.policies.numerics import DEFAULT as NUMERICS_DEFAULT
 from mjcrowd.policies.numerics import PRESETS as NUMERICS_PRESETS
+from mjcrowd.robots.scout_mini.tracking import TRACKER_OPTIONS
 from mjcrowd.rungs import TRAINED_ON
 from mjcrowd.validation import ENV_RANGES
 
@@ -134,6 +135,7 @@ RUN_FLAGS = (
 
 _ENV_FLAG_NAMES = {"n_humans": "humans"}  # field -> flag, where they differ
 _ENV_CHOICES = {
+    "tracker": tuple(TRACKER_OPTIONS),
     "scenario": SCENARIOS,
     "world": WORLDS,
     "reward": REWARDS,
@@ -141,6 +143,8 @@ _ENV_CHOICES = {
     "collision_source": COLLISION_SOURCES,
 }
 _ENV_HELP = {
+    "tracker": "a named option of the robot's tracking layer over its defaults (unicycle and mujoco worlds; "
+               "docs/experiments/tracker-turn-in-place.md)",
     "n_humans": "number of humans",
     "scenario": "where agents start and where they go",
     "world": "holonomic: CrowdNav's kinematic world; unicycle: the tracking layer on a kinematic unicycle; "
@@ -363,6 +367,8 @@ def env_kwargs(values) -> dict:
         if value is None and field.name in RUNG_FIELDS:
             fallback = getattr(values, "default_world", "holonomic") if field.name == "world" else field.default
             value = base.get(field.name, fallback)
+        if field.name == "tracker" and value == field.default:
+            continue  # a run of the default tracker stays the spec.json it was
         kwargs[field.name] = value
     for name, flag, config in (("randomisation", "randomised", RandomisationConfig),
                                ("perception", "perception", PerceptionConfig)):

@@ -118,6 +118,11 @@ class TrackingConfig:
     # Extra angle beyond ±90° before switching drive direction (no chatter
     # for points abeam).
     reverse_hysteresis: float = 0.2
+    # Turn in place past a heading error (rad): above it the forward speed is
+    # held at 0 (the heading gate's cos**power would still creep forward) and
+    # the base only turns. None (the default): the heading gate alone. A
+    # named tracker option (TRACKER_OPTIONS), not a default: docs/experiments/.
+    turn_in_place_above: float | None = None
     # Inner (v, ω) loop: feedforward + PI; integral limits in m/s and rad/s.
     # Small v integral: the wheel servos hold v within 1 %, and a large one
     # winds up while a fast turn holds the base back, then overshoots v_max.
@@ -151,11 +156,38 @@ class TrackingConfig:
         _check(isinstance(self.feedforward, bool), "feedforward must be a bool")
         _check_finite("reverse_hysteresis", self.reverse_hysteresis)
         _check(self.reverse_hysteresis < math.pi / 2, "reverse_hysteresis must be < π/2")
+        if self.turn_in_place_above is not None:
+            _check_finite("turn_in_place_above", self.turn_in_place_above, positive=True)
+            _check(self.turn_in_place_above <= math.pi,
+                   f"turn_in_place_above must be <= π, got {self.turn_in_place_above!r}")
 
     @property
     def dt(self) -> float:
         """Control period (s)."""
         return 1.0 / self.control_rate_hz
+
+
+# Named tracker options: TrackingConfig fields set over the robot's own
+# tracking layer (EnvConfig.tracker, ``--tracker NAME`` in every evaluating
+# command). "default" changes nothing; an option never changes a default
+# episode. Measured in docs/experiments/tracker-turn-in-place.md.
+TRACKER_OPTIONS: dict[str, dict] = {
+    "default": {},
+    # Turn in place once the point is more than 30° off the driving axis.
+    "turn-in-place": {"turn_in_place_above": math.radians(30.0)},
+}
+
+
+def with_tracker_option(config: TrackingConfig, name: str) -> TrackingConfig:
+    """``config`` with the named option's fields set (``TRACKER_OPTIONS``)."""
+    _check(name in TRACKER_OPTIONS, f"tracker must be one of {', '.join(TRACKER_OPTIONS)}, got {name!r}")
+    changes = TRACKER_OPTIONS[name]
+    if not changes:
+        return config
+    missing = [field for field in changes if not hasattr(config, field)]
+    _check(not missing, f"tracker option {name!r} sets {', '.join(missing)}, which "
+                        f"{type(config).__name__} does not have")
+    return dataclasses.replace(config, **changes)
 
 
 class PointTracker:
@@ -234,6 +266,8 @@ class PointTracker:
         # Slow down while misaligned, so a point to the side is reached by
         # turning first rather than by a wide arc through the crowd.
         speed *= max(math.cos(heading_error), 0.0) ** cfg.heading_gate_power
+        if cfg.turn_in_place_above is not None and abs(heading_error) > cfg.turn_in_place_above:
+            speed = 0.0
         if distance < cfg.heading_radius:
             omega = 0.0
         else:
