@@ -47,27 +47,27 @@ def test_default_option_is_the_default_config():
 
 
 def test_turn_in_place_sets_its_threshold_and_nothing_else():
-    assert TURN.turn_in_place_above == pytest.approx(math.radians(30.0))
+    assert TURN.turn_in_place_above == pytest.approx(math.radians(60.0))
     assert dataclasses.replace(TURN, turn_in_place_above=None) == DEFAULT
 
 
 def test_past_the_threshold_the_base_only_turns():
-    # 45° off: the default's heading gate still drives forward (cos⁴ 45° = 0.25 of
+    # 70° off: the default's heading gate still creeps forward (cos⁴ 70° ≈ 0.014 of
     # the speed); turn-in-place holds v at 0 and turns towards the point.
-    default_v, default_w = commands(point_at(45.0), DEFAULT)[-1]
-    turn_v, turn_w = commands(point_at(45.0), TURN)[-1]
-    assert default_v > 0.05
+    default_v, default_w = commands(point_at(70.0), DEFAULT)[-1]
+    turn_v, turn_w = commands(point_at(70.0), TURN)[-1]
+    assert default_v > 0.005
     assert turn_v == 0.0
     assert turn_w > 0.0 and turn_w == pytest.approx(default_w)
 
 
 def test_a_point_behind_past_the_threshold_reverses_only_after_turning():
-    # 180° - 45°: the base reverses (allow_reverse), so the error is 45° to the rear.
-    assert commands(point_at(135.0), DEFAULT)[-1][0] < -0.05
-    assert commands(point_at(135.0), TURN)[-1][0] == 0.0
+    # 180° - 70°: the base reverses (allow_reverse), so the error is 70° to the rear.
+    assert commands(point_at(110.0), DEFAULT)[-1][0] < -0.005
+    assert commands(point_at(110.0), TURN)[-1][0] == 0.0
 
 
-@pytest.mark.parametrize("bearing", [0.0, 10.0, -25.0, 180.0, 170.0])
+@pytest.mark.parametrize("bearing", [0.0, 10.0, -25.0, 45.0, -55.0, 180.0, 130.0])
 def test_inside_the_threshold_the_commands_are_the_defaults_bit_for_bit(bearing):
     assert commands(point_at(bearing), TURN) == commands(point_at(bearing), DEFAULT)
 

@@ -173,8 +173,10 @@ class TrackingConfig:
 # episode. Measured in docs/experiments/tracker-turn-in-place.md.
 TRACKER_OPTIONS: dict[str, dict] = {
     "default": {},
-    # Turn in place once the point is more than 30° off the driving axis.
-    "turn-in-place": {"turn_in_place_above": math.radians(30.0)},
+    # Turn in place once the point is more than 60° off the driving axis (the
+    # best of 15°, 30°, 45° and 60° for sh-sacgnn_h10_mujoco.pt on 200 MuJoCo
+    # cases outside the validation and test splits, seeds 5000-5199).
+    "turn-in-place": {"turn_in_place_above": math.radians(60.0)},
 }
 
 
