@@ -194,7 +194,8 @@ def test_env_flags_are_envconfig_fields_with_its_defaults():
 
     scalar = {f.name for f in dataclasses.fields(EnvConfig) if type(f.default) in (int, float, bool, str)}
     defaults = _env_kwargs(build_parser().parse_args(["eval", "--policy", "orca"]))
-    assert set(defaults) == scalar and {"n_humans", "world", "dt"} <= scalar
+    # The tracker option is left out at its default, so a run's spec.json stays what it was.
+    assert set(defaults) == scalar - {"tracker"} and {"n_humans", "world", "dt"} <= scalar
     assert EnvConfig(**defaults) == EnvConfig()
     # The spellings the Makefile and README use.
     args = build_parser().parse_args([
