@@ -194,7 +194,10 @@ def test_env_flags_are_envconfig_fields_with_its_defaults():
 
     scalar = {f.name for f in dataclasses.fields(EnvConfig) if type(f.default) in (int, float, bool, str)}
     defaults = _env_kwargs(build_parser().parse_args(["eval", "--policy", "orca"]))
-    assert set(defaults) == scalar and {"n_humans", "world", "dt"} <= scalar
+    # The default tracker is left out, so a run of it keeps the spec.json it had
+    # before EnvConfig.tracker existed (tests/test_tracker_options.py).
+    assert "tracker" not in defaults
+    assert set(defaults) | {"tracker"} == scalar and {"n_humans", "world", "dt"} <= scalar
     assert EnvConfig(**defaults) == EnvConfig()
     # The spellings the Makefile and README use.
     args = build_parser().parse_args([
