@@ -90,6 +90,39 @@ def _compact(labels: np.ndarray, min_points: int) -> np.ndarray:
     return out
 
 
+def _hit_segments(hits: np.ndarray, p: np.ndarray, n: int, jump_distance: float, min_points: int) -> np.ndarray:
+    """Cluster label per hit (beams ``hits`` (M,) in order, points ``p``
+    (M, 2)), -1 for the hits of small clusters; see ``segment_jumps``.
+
+    A few whole-array calls per scan, scalars in Python: at 5 scans per
+    control step numpy's per-call overhead is the cost, not the arithmetic.
+    """
+    m = len(hits)
+    step = p[1:] - p[:-1]  # hit j to hit j+1
+    step *= step
+    link = (step[:, 0] + step[:, 1] <= jump_distance**2) & (hits[1:] - hits[:-1] == 1)
+    first, last = p[0].tolist(), p[-1].tolist()
+    dx, dy = first[0] - last[0], first[1] - last[1]
+    wraps = int(hits[0]) + n - int(hits[-1]) == 1 and dx * dx + dy * dy <= jump_distance**2
+    starts = np.empty(m, dtype=bool)
+    starts[0] = not wraps
+    np.logical_not(link, out=starts[1:])
+    if not starts.any():  # one closed ring
+        segment = np.zeros(m, dtype=np.int64)
+    else:
+        # Numbered from the first start, so one that wraps past the last beam
+        # keeps the label it began with: the hits before the first start
+        # (numbered -1 here) belong to the last segment.
+        segment = np.cumsum(starts) - 1
+        if wraps:
+            segment[segment < 0] = segment[-1]
+    counts = np.bincount(segment)
+    keep = counts >= min_points
+    if keep.all():
+        return segment
+    return np.where(keep[segment], np.cumsum(keep)[segment] - 1, -1)
+
+
 def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> np.ndarray:
     """Cluster label per beam, (n_beams,), -1 for misses and small clusters.
 
@@ -98,33 +131,12 @@ def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> 
     first) and their points lie within ``jump_distance``. Only the hits are
     looked at: a few dozen to a few hundred of the 900 beams.
     """
-    n = len(points)
-    labels = np.full(n, -1)
-    hits = np.flatnonzero(~np.isnan(points[:, 0]))
-    m = len(hits)
-    if m == 0:
-        return labels
-    p = points[hits]
-    step = np.empty((m, 2))  # hit j to hit j+1, the last to the first
-    step[:-1] = p[1:] - p[:-1]
-    step[-1] = p[0] - p[-1]
-    neighbour = np.empty(m, dtype=bool)
-    neighbour[:-1] = hits[1:] - hits[:-1] == 1
-    neighbour[-1] = hits[0] + n - hits[-1] == 1
-    link = neighbour & (step[:, 0] ** 2 + step[:, 1] ** 2 <= jump_distance**2)
-    starts = np.empty(m, dtype=bool)
-    starts[0] = not link[-1]
-    starts[1:] = ~link[:-1]
-    if not starts.any():  # one closed ring
-        labels[hits] = 0
-        return _compact(labels, min_points)
-    # Number the segments from the first start, so one that wraps past the
-    # last beam keeps the label it began with.
-    first = int(np.argmax(starts))
-    numbered = np.cumsum(starts) - 1  # hits before the first start belong to the wrapping last segment
-    numbered = np.where(np.arange(m) < first, numbered[-1], numbered)
-    labels[hits] = numbered
-    return _compact(labels, min_points)
+    labels = np.full(len(points), -1)
+    x = points[:, 0]
+    hits = np.flatnonzero(x == x)  # not NaN
+    if len(hits):
+        labels[hits] = _hit_segments(hits, points[hits], len(points), jump_distance, min_points)
+    return labels
 
 
 def cluster_dbscan(points: np.ndarray, eps: float, min_points: int) -> np.ndarray:
@@ -139,24 +151,37 @@ def cluster_dbscan(points: np.ndarray, eps: float, min_points: int) -> np.ndarra
 def cluster_centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, radius: float) -> Detections:
     """Bias-corrected centre and half-width of every cluster 0..K-1 of ``points``."""
     member = labels >= 0
-    points, labels = points[member], labels[member]
+    return _centres(points[member], labels[member], origin, radius)
+
+
+def _centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, radius: float) -> Detections:
+    """``cluster_centres`` of member points (M, 2) with labels 0..K-1 (M,),
+    in beam order. Sums are ``bincount``s in point order, so the floats do
+    not depend on how the points were grouped."""
     k = int(labels.max()) + 1 if len(labels) else 0
     if k == 0:
         return Detections(np.empty((0, 2)), np.empty(0), np.empty(0, dtype=int))
     counts = np.bincount(labels, minlength=k)
-    centroid = np.stack([np.bincount(labels, points[:, j], k) for j in (0, 1)], axis=1) / counts[:, None]
+    # x and y sums in one bincount: bin 2·label + axis.
+    xy = np.empty((len(labels), 2), dtype=np.int64)
+    np.multiply(labels, 2, out=xy[:, 0])
+    np.add(xy[:, 0], 1, out=xy[:, 1])
+    centroid = np.bincount(xy.ravel(), points.ravel(), 2 * k).reshape(k, 2) / counts[:, None]
     bearing = centroid - origin
-    bearing /= np.linalg.norm(bearing, axis=1, keepdims=True)
-    across = np.stack((-bearing[:, 1], bearing[:, 0]), axis=1)
-    relative = points - origin
-    along = np.einsum("ij,ij->i", relative, bearing[labels])  # range along the cluster's bearing
+    bearing /= np.sqrt(np.square(bearing).sum(axis=1, keepdims=True))  # np.linalg.norm's arithmetic
+    across = bearing[:, ::-1] * (-1.0, 1.0)
+    along = np.einsum("ij,ij->i", points - origin, bearing[labels])  # range along the cluster's bearing
     lateral = np.einsum("ij,ij->i", points - centroid[labels], across[labels])
-    behind = along + np.sqrt(np.maximum(radius**2 - lateral**2, 0.0))
+    behind = radius**2 - np.square(lateral)
+    np.maximum(behind, 0.0, out=behind)
+    np.sqrt(behind, out=behind)
+    behind += along
     depth = np.bincount(labels, behind, k) / counts
     centres = origin + bearing * depth[:, None]
     order = np.argsort(labels, kind="stable")
-    first = np.searchsorted(labels[order], np.arange(k))
-    half_widths = 0.5 * (np.maximum.reduceat(lateral[order], first) - np.minimum.reduceat(lateral[order], first))
+    first = np.cumsum(counts) - counts
+    lateral = lateral[order]
+    half_widths = 0.5 * (np.maximum.reduceat(lateral, first) - np.minimum.reduceat(lateral, first))
     return Detections(centres, half_widths, counts)
 
 
@@ -187,8 +212,16 @@ def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> D
     """
     origin = np.asarray(origin, dtype=float)
     if config.method == "jump":
-        labels = segment_jumps(points, config.jump_distance, config.min_points)
+        x = points[:, 0]
+        hits = np.flatnonzero(x == x)  # not NaN
+        if len(hits) == 0:
+            return _centres(points[:0], hits, origin, config.human_radius)
+        points = points[hits]
+        labels = _hit_segments(hits, points, len(x), config.jump_distance, config.min_points)
     else:
         points = points[~np.isnan(points[:, 0])]
         labels = cluster_dbscan(points, config.dbscan_eps, config.min_points)
-    return cluster_centres(points, labels, origin, config.human_radius)
+    member = labels >= 0
+    if not member.all():
+        points, labels = points[member], labels[member]
+    return _centres(points, labels, origin, config.human_radius)

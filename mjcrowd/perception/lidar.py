@@ -215,7 +215,9 @@ class MujocoLidar:
         self._mount = np.array([0.0, 0.0, self.mount_height])
         self._vec = np.empty((n, 3))
         self._pnt = np.empty(3)
-        self._dist = np.empty(n)
+        self._dist = np.empty(n)  # mj_multiRay's outputs for the beams cast
+        self._ids = np.empty(n, dtype=np.int32)
+        self._every_beam = np.arange(n)
         self.geom_ids = np.empty(n, dtype=np.int32)  # hit geom per beam, -1 for none
         from mjcrowd.worlds.scene import FLOOR_GROUP
 
@@ -234,6 +236,8 @@ class MujocoLidar:
         self._candidates = np.flatnonzero(candidate)
         types = model.geom_type[self._candidates]
         self._round = np.isin(types, (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER))
+        self._any_round = bool(self._round.any())
+        self._cached_bounds = None
         # A zero rbound means unbounded (planes, height fields): no culling then.
         self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
 
@@ -245,61 +249,83 @@ class MujocoLidar:
         self._pnt += self.data.xpos[self.body_id]
         np.matmul(self._local_directions, rotation.T, out=self._vec)
         ranges = self._ranges
+        ranges.fill(np.inf)
         beams = self._beams_to_cast(rotation) if self.cull else None
         if beams is None:
-            self._multi_ray(
-                self.model, self.data, self._pnt, self._vec.reshape(-1), self._groups, True,
-                self.body_id, self.geom_ids, self._dist, None, self.config.n_beams, self.config.max_range,
-            )
-            ranges[:] = self._dist
+            beams = self._every_beam
+            vec = self._vec
         else:
-            ranges[:] = np.inf
-            self.geom_ids[:] = -1
-            if len(beams):
-                dist, ids = np.empty(len(beams)), np.empty(len(beams), dtype=np.int32)
-                self._multi_ray(
-                    self.model, self.data, self._pnt, self._vec[beams].reshape(-1), self._groups, True,
-                    self.body_id, ids, dist, None, len(beams), self.config.max_range,
-                )
-                ranges[beams] = dist
-                self.geom_ids[beams] = ids
-        ranges[self.geom_ids < 0] = np.inf  # mj_multiRay writes -1 for a miss
-        ranges[ranges > self.config.max_range] = np.inf
+            vec = self._vec[beams]
+            self.geom_ids.fill(-1)
+        cast = len(beams)
+        if cast:
+            dist, ids = self._dist[:cast], self._ids[:cast]
+            self._multi_ray(self.model, self.data, self._pnt, vec.reshape(-1), self._groups, True, self.body_id,
+                            ids, dist, None, cast, self.config.max_range)
+            self.geom_ids[beams] = ids
+            # mj_multiRay writes -1 for a miss; the noise goes on the hits in beam order.
+            hit = (ids >= 0) & (dist <= self.config.max_range)
+            found = dist[hit]
+            if rng is not None and self.config.range_sigma != 0.0:
+                found += rng.normal(0.0, self.config.range_sigma, len(found))
+                np.maximum(found, 0.0, out=found)
+            ranges[beams[hit]] = found
         self.origin[:] = self._pnt[:2]
         self.heading = math.atan2(rotation[1, 0], rotation[0, 0])
-        return add_range_noise(ranges, self.config, rng)
+        return ranges
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The candidates' bounding-sphere radii and (round geoms) radii, each
+        widened by a hair against rounding; read from the model and cached
+        until it changes (a scene's obstacle pool is resized at reset)."""
+        model = self.model
+        rbound = model.geom_rbound[self._candidates]
+        radius = model.geom_size[self._candidates, 0]
+        cached = self._cached_bounds
+        if cached is None or not (np.array_equal(cached[0], rbound) and np.array_equal(cached[1], radius)):
+            widened = (rbound * (1.0 + 1e-9) + 1e-9, radius * (1.0 + 1e-9) + 1e-9)
+            self._cached_bounds = cached = (rbound, radius, *widened)
+        return cached[2], cached[3]
 
     def _beams_to_cast(self, rotation: np.ndarray) -> np.ndarray | None:
-        """Indices of the beams that may hit a candidate geom; None: all of them."""
-        relative = self.data.geom_xpos[self._candidates] - self._pnt  # (C, 3)
-        height = relative @ rotation[:, 2]  # above the scan plane
-        # Read at every scan: a scene's obstacle pool is resized at reset.
-        model = self.model
-        rbound = model.geom_rbound[self._candidates] * (1.0 + 1e-9) + 1e-9
-        radius = model.geom_size[self._candidates, 0] * (1.0 + 1e-9) + 1e-9
+        """Indices of the beams that may hit a candidate geom; None: all of them.
+
+        Whole-array calls over the candidates, no boolean subsets until the
+        end: at 5 scans per control step the call count is the cost.
+        """
+        data = self.data
+        relative = data.geom_xpos[self._candidates] - self._pnt  # (C, 3)
+        up = rotation[:, 2]
+        height = relative @ up  # above the scan plane
+        rbound, radius = self._bounds()
         cut = np.abs(height) < rbound
         if not cut.any():
             return np.empty(0, dtype=int)
-        reach = np.sqrt(np.maximum(rbound**2 - height**2, 0.0))  # radius of the cut disc
-        if self._round.any():
+        reach = rbound * rbound - height * height
+        np.maximum(reach, 0.0, out=reach)
+        np.sqrt(reach, out=reach)  # radius of the cut disc
+        if self._any_round:
             # A round geom lies within its radius of its axis, so its cut lies
             # within radius / cos(tilt) of where the axis meets the plane.
-            axes = self.data.geom_xmat[self._candidates].reshape(-1, 3, 3)[:, :, 2]
-            cos_tilt = axes @ rotation[:, 2]
-            upright = self._round & (np.abs(cos_tilt) > 0.5)
-            relative = relative.copy()
-            relative[upright] -= axes[upright] * (height[upright] / cos_tilt[upright])[:, None]
-            reach[upright] = np.minimum(reach[upright], radius[upright] / np.abs(cos_tilt[upright]))
-        relative, reach = relative[cut], reach[cut]
+            axes = data.geom_xmat[self._candidates][:, 2::3]  # each geom's z axis
+            cos_tilt = axes @ up
+            upright = np.abs(cos_tilt) > 0.5
+            upright &= self._round
+            shift = np.divide(height, cos_tilt, out=np.zeros_like(height), where=upright)
+            relative -= axes * shift[:, None]  # 0 for the others: unchanged
+            tight = np.divide(radius, np.abs(cos_tilt), out=np.full_like(height, np.inf), where=upright)
+            np.minimum(reach, tight, out=reach)
+        if not cut.all():
+            relative, reach = relative[cut], reach[cut]
         x, y = (relative @ rotation[:, :2]).T
         distance = np.hypot(x, y)
         if (distance <= reach).any():  # the sensor is inside one: every beam may hit
             return None
-        half = np.arcsin(reach / distance)
-        n, step = self.config.n_beams, 2.0 * math.pi / self.config.n_beams
-        centre = (np.arctan2(y, x) + math.pi) / step  # beam k points at -π + k·step
-        low = np.floor(centre - half / step).astype(int) - 1
-        high = np.ceil(centre + half / step).astype(int) + 1
+        n = self.config.n_beams
+        half = np.arcsin(reach / distance) * (n / (2.0 * math.pi))  # in beams
+        centre = (np.arctan2(y, x) + math.pi) * (n / (2.0 * math.pi))  # beam k points at -π + k·step
+        low = np.floor(centre - half).astype(int) - 1
+        high = np.ceil(centre + half).astype(int) + 1
         if (high - low + 1 >= n).any():
             return None
         # The union of the intervals [lo, hi] (mod n) by a difference array: +1

@@ -95,10 +95,18 @@ class Tracks:
         return np.column_stack((self.ids, self.positions, self.velocities, self.position_sigmas))
 
 
+# The adjugate of [[a, b], [c, d]] is [[d, -b], [-c, a]]: the matrix flipped
+# on both axes and transposed, with these signs.
+_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
 def _inverse_2x2(m: np.ndarray) -> np.ndarray:
-    a, b, c, d = m[..., 0, 0], m[..., 0, 1], m[..., 1, 0], m[..., 1, 1]
-    det = a * d - b * c
-    return np.stack((np.stack((d, -b), -1), np.stack((-c, a), -1)), -2) / det[..., None, None]
+    """Inverses of a stack of 2x2 matrices (..., 2, 2), by the adjugate: a
+    handful of whole-array calls (np.stack of the four entries cost ~40 µs)."""
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    adjugate = m[..., ::-1, ::-1].swapaxes(-1, -2) * _ADJUGATE_SIGNS
+    adjugate /= det[..., None, None]
+    return adjugate
 
 
 class Tracker:
@@ -127,26 +135,29 @@ class Tracker:
         """Predict, associate ``detections`` (M, 2), update, delete, give birth;
         returns the confirmed tracks."""
         z = np.asarray(detections, dtype=float).reshape(-1, 2)
-        self._predict()
-        rows, cols = self._associate(z)
-        self._update(rows, z[cols])
-        missed = np.ones(len(self._x), dtype=bool)
-        missed[rows] = False
-        self._hits[rows] += 1
-        self._misses[rows] = 0
-        self._misses[missed] += 1
-        self._delete(missed)
-        unassigned = np.ones(len(z), dtype=bool)
-        unassigned[cols] = False
-        self._birth(z[unassigned])
+        if len(self._x):
+            self._predict()
+            rows, cols = self._associate(z)
+            self._update(rows, z[cols])
+            missed = np.ones(len(self._x), dtype=bool)
+            missed[rows] = False
+            self._hits[rows] += 1
+            self._misses = (self._misses + 1) * missed  # consecutive: 0 after a detection
+            self._delete(missed)
+            if len(cols) < len(z):
+                unassigned = np.ones(len(z), dtype=bool)
+                unassigned[cols] = False
+                self._birth(z[unassigned])
+        else:
+            self._birth(z)
         return self.tracks()
 
     def tracks(self, include_tentative: bool = False) -> Tracks:
-        keep = slice(None) if include_tentative else self._hits >= self.config.confirm_hits
         sigma = np.sqrt(np.maximum(self._P[:, 0, 0], self._P[:, 1, 1]))
-        return Tracks(
-            self._ids[keep].copy(), self._x[keep, :2].copy(), self._x[keep, 2:].copy(), sigma[keep],
-        )
+        if include_tentative or (self._hits >= self.config.confirm_hits).all():
+            return Tracks(self._ids.copy(), self._x[:, :2].copy(), self._x[:, 2:].copy(), sigma)
+        keep = self._hits >= self.config.confirm_hits
+        return Tracks(self._ids[keep], self._x[keep, :2], self._x[keep, 2:], sigma[keep])
 
     # -- the filter ------------------------------------------------------------
 
@@ -171,12 +182,18 @@ class Tracker:
     def _update(self, rows: np.ndarray, z: np.ndarray) -> None:
         if len(rows) == 0:
             return
-        x, P = self._x[rows], self._P[rows]
+        every = len(rows) == len(self._x)  # rows are sorted and distinct: then 0..K-1
+        x, P = (self._x, self._P) if every else (self._x[rows], self._P[rows])
         S_inv = _inverse_2x2(P[:, :2, :2] + self._R)
         gain = P[:, :, :2] @ S_inv  # (n, 4, 2): P Hᵀ S⁻¹ with H = [I 0]
-        self._x[rows] = x + np.einsum("nij,nj->ni", gain, z - x[:, :2])
+        x = x + np.einsum("nij,nj->ni", gain, z - x[:, :2])
         P = P - gain @ P[:, :2, :]  # (I - K H) P
-        self._P[rows] = 0.5 * (P + P.transpose(0, 2, 1))
+        P = P + P.transpose(0, 2, 1)
+        P *= 0.5
+        if every:
+            self._x, self._P = x, P
+        else:
+            self._x[rows], self._P[rows] = x, P
 
     def _delete(self, missed: np.ndarray) -> None:
         c = self.config
