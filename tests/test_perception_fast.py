@@ -91,3 +91,67 @@ def test_the_corridor_walls_are_filtered(scans):
         kept = drop_map_hits(points, obstacles, DETECTION.map_filter_distance, origin, DETECTION.map_filter_per_metre)
         dropped += int(np.isfinite(points[:, 0]).sum() - np.isfinite(kept[:, 0]).sum())
     assert (dropped > 0) == walls
+
+
+@pytest.mark.parametrize("batch", [1, 3, 5])
+def test_a_batch_of_scans_detects_as_one_scan_at_a_time(scans, batch):
+    """``detect_scans`` (the env's one pass over a control step's scans, map
+    filter included) gives each scan the reference's detections."""
+    from mjcrowd.perception.detection import detect_scans
+    from mjcrowd.perception.lidar import beam_directions
+
+    rng = np.random.default_rng(3)
+    items = list(zip(scans["ranges"], scans["origins"], scans["headings"], scans["obstacles"]))
+    found = 0
+    for start in range(0, len(items), batch):
+        group = [item for item in items[start:start + batch] if item[3] is items[start][3]]  # one episode's map
+        beams, points, origins, expected = [], [], [], []
+        for ranges, origin, heading, obstacles in group:
+            origin = origin + rng.normal(0.0, 0.05, 2)
+            heading = heading + rng.normal(0.0, 0.03)
+            hit = np.flatnonzero(np.isfinite(ranges))
+            beams.append(hit)
+            points.append(origin + ranges[hit, None] * beam_directions(heading, scans["config"])[hit])
+            origins.append(origin)
+            full = reference.drop_map_hits(reference.beam_points(ranges, origin, heading, scans["config"]), obstacles,
+                                           DETECTION.map_filter_distance, origin, DETECTION.map_filter_per_metre)
+            expected.append(reference.detect(full, origin, DETECTION))
+        got = detect_scans(np.concatenate(beams), np.concatenate(points),
+                           np.repeat(np.arange(len(group)), [len(b) for b in beams]), np.array(origins),
+                           scans["config"].n_beams, DETECTION, group[0][3])
+        assert len(got) == len(group)
+        for new, old in zip(got, expected):
+            for field in ("centres", "half_widths", "n_points"):
+                np.testing.assert_array_equal(getattr(new, field), getattr(old, field), err_msg=field)
+            found += len(old)
+    assert found > 2 * len(items)
+
+
+def test_a_batch_handles_wraps_and_rings_in_any_scan():
+    """Random short sweeps (as test_perception's beam-by-beam loop uses), a few
+    per batch, so segments crossing the seam and closed rings turn up in
+    every position of a batch."""
+    from mjcrowd.perception.detection import detect_scans
+
+    rng = np.random.default_rng(11)
+    wrapped = rings = 0
+    for _ in range(300):
+        n, count = int(rng.integers(2, 40)), int(rng.integers(1, 6))
+        config = DetectionConfig(jump_distance=float(rng.uniform(0.05, 0.4)), min_points=int(rng.integers(1, 4)))
+        sweeps = []
+        for _ in range(count):
+            points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0) + rng.normal(0.0, 3.0, 2)
+            points[rng.random(n) < rng.random() * 0.6] = np.nan
+            sweeps.append(points)
+        origins = rng.normal(0.0, 1.0, (count, 2))
+        beams = [np.flatnonzero(~np.isnan(p[:, 0])) for p in sweeps]
+        got = detect_scans(np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
+                           np.repeat(np.arange(count), [len(b) for b in beams]), origins, n, config)
+        for points, origin, new in zip(sweeps, origins, got):
+            old = reference.detect(points, origin, config)
+            for field in ("centres", "half_widths", "n_points"):
+                np.testing.assert_array_equal(getattr(new, field), getattr(old, field), err_msg=field)
+            labels = reference.segment_jumps(points, config.jump_distance, 1)
+            wrapped += bool(labels[0] >= 0 and labels[0] == labels[-1] and labels.max() > 0)
+            rings += bool((labels == 0).all())
+    assert wrapped > 10 and rings > 3

@@ -60,8 +60,8 @@ from mjcrowd.config import EnvConfig
 from mjcrowd.env.observation import EMPTY, ViewTimeline
 from mjcrowd.geometry import wrap_angle
 from mjcrowd.perception.config import PoseErrorConfig, whole_periods
-from mjcrowd.perception.detection import detect, drop_map_hits
-from mjcrowd.perception.lidar import beam_points, scan_discs
+from mjcrowd.perception.detection import detect, detect_scans, drop_map_hits
+from mjcrowd.perception.lidar import beam_directions, scan_discs
 from mjcrowd.perception.metrics import TrackingMetrics, in_range
 from mjcrowd.perception.tracking import Tracker, Tracks
 
@@ -198,7 +198,11 @@ class Sensing:
         self._hooked = fine and hasattr(world, "add_frame_hook")
         self._hook = None  # the world's handle, while hooked
         self._lidar = None
-        self._last_scan = None  # (origin, heading, beam points) of the latest scan, estimated frame
+        self._last_scan = None  # (origin, heading, hit points) of the latest scan, estimated frame
+        # Scans cast and not yet detected and tracked (``_flush``): (beams hit,
+        # their points, origin, heading, (moment, pose error) where the scan
+        # ends a sample, else None).
+        self._pending = []
         if perception is not None:
             self.lidar_config = perception.lidar
             self.detection_config = dataclasses.replace(perception.detection, human_radius=config.human.radius)
@@ -236,6 +240,7 @@ class Sensing:
             self._slots[:] = EMPTY
             self._tracks = None
             self._last_scan = None
+            self._pending = []
             self.pose_error.reset(self.rng)
             self._first_scan = True
         if self._hooked and self._hook is None:  # after close()
@@ -246,6 +251,7 @@ class Sensing:
         """After the world's reset: sample 0 (in the MuJoCo world the hook took it)."""
         if not self._hooked:
             self._sample(_moment(state))
+        self._flush()
         self._warming = False
         self._due = 1
         self._expect()
@@ -258,6 +264,7 @@ class Sensing:
             else:
                 for moment in kinematic_moments(self.world, before, after, self.samples_per_step):
                     self._sample(moment)
+        self._flush()
         self._expect()
         if self.perception is not None:
             sensor = after.robot_position  # the slice's origin, within mm of it
@@ -276,10 +283,13 @@ class Sensing:
     def seen(self) -> SeenView | None:
         """What the robot perceived at its latest scan (``SeenView``); None
         with ground truth or before the first scan since ``begin``."""
-        if self.perception is None or self._last_scan is None or self._tracks is None:
+        if self.perception is None:
+            return None
+        self._flush()  # mid-step (a video's frame hook): the scans so far
+        if self._last_scan is None or self._tracks is None:
             return None
         origin, heading, points = self._last_scan
-        return SeenView(origin, heading, points[np.isfinite(points[:, 0])], self._tracks, self._slots,
+        return SeenView(origin, heading, points, self._tracks, self._slots,
                         self._slots != EMPTY)
 
     def close(self) -> None:
@@ -310,10 +320,58 @@ class Sensing:
                                  moment.human_positions, moment.human_velocities, self._truth_ids)
             return
         scans = self.perception.warmup_scans if self._warming else 1
-        for _ in range(scans):
+        for k in range(scans):
             error = self.pose_error.value if self._first_scan else self.pose_error.advance(self.rng)
             self._first_scan = False
-            tracks = self._scan(moment, error)
+            self._scan(moment, error, ends_sample=k == scans - 1)
+
+    def _scan(self, moment: Moment, error: np.ndarray, ends_sample: bool) -> None:
+        """Cast the scan now (the noise is drawn now, in stream order) and
+        queue its hits for ``_flush``."""
+        lidar = self.lidar_config
+        if self._lidar is not None:
+            ranges = self._lidar.scan(self.rng)
+            origin, heading = self._lidar.origin, self._lidar.heading
+        else:
+            origin, heading = moment.robot_position, moment.robot_heading
+            ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng,
+                                self._obstacles)
+        origin = origin + error[:2]
+        heading = heading + error[2]
+        beams = np.flatnonzero(np.isfinite(ranges))
+        # beam_points' floats, at the hits only
+        points = origin + ranges[beams, None] * beam_directions(heading, lidar).take(beams, axis=0)
+        self._pending.append((beams, points, origin, heading, (moment, error) if ends_sample else None))
+
+    def _flush(self) -> None:
+        """Detect and track the queued scans, in order, and record their
+        samples: the detection of a control step's scans is one batch (its
+        numpy calls are the cost, not its arithmetic); the tracker takes
+        them one by one."""
+        pending, self._pending = self._pending, []
+        if not pending:
+            return
+        detection = self.detection_config
+        if detection.method == "jump":
+            # The map's walls are not people: their hits never reach the clusterer.
+            found = detect_scans(np.concatenate([scan[0] for scan in pending]),
+                                 np.concatenate([scan[1] for scan in pending]),
+                                 np.repeat(np.arange(len(pending)), [len(scan[0]) for scan in pending]),
+                                 np.array([scan[2] for scan in pending]), self.lidar_config.n_beams, detection,
+                                 self._obstacles)
+        else:
+            found = [detect(drop_map_hits(points, self._obstacles, detection.map_filter_distance, origin,
+                                          detection.map_filter_per_metre), origin, detection)
+                     for _, points, origin, _, _ in pending]
+        for (_, _, _, _, sample), detections in zip(pending, found):
+            tracks = self.tracker.step(detections.centres)
+            if sample is not None:
+                self._record(*sample, tracks)
+        _, points, origin, heading, _ = pending[-1]
+        self._last_scan = (origin, heading, points)
+
+    def _record(self, moment: Moment, error: np.ndarray, tracks: Tracks) -> None:
+        """The sample of ``moment`` as perceived: pose estimate and tracks in slots."""
         self._tracks = tracks
         self._slots = slots = assign_slots(self._slots, tracks.ids, tracks.positions, moment.robot_position + error[:2])
         positions = np.zeros((len(slots), 2))
@@ -325,23 +383,3 @@ class Sensing:
             velocities[filled] = tracks.velocities[rows]
         self.timeline.record(moment.robot_position + error[:2], moment.robot_velocity,
                              moment.robot_heading + error[2], positions, velocities, slots)
-
-    def _scan(self, moment: Moment, error: np.ndarray) -> Tracks:
-        lidar = self.lidar_config
-        if self._lidar is not None:
-            ranges = self._lidar.scan(self.rng)
-            origin, heading = self._lidar.origin, self._lidar.heading
-        else:
-            origin, heading = moment.robot_position, moment.robot_heading
-            ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng,
-                                self._obstacles)
-        origin = origin + error[:2]
-        heading = heading + error[2]
-        points = beam_points(ranges, origin, heading, lidar)
-        self._last_scan = (origin, heading, points)
-        # The map's walls are not people: their hits never reach the clusterer.
-        detection = self.detection_config
-        points = drop_map_hits(points, self._obstacles, detection.map_filter_distance, origin,
-                               detection.map_filter_per_metre)
-        found = detect(points, origin, self.detection_config)
-        return self.tracker.step(found.centres)

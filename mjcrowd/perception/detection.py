@@ -90,32 +90,54 @@ def _compact(labels: np.ndarray, min_points: int) -> np.ndarray:
     return out
 
 
-def _hit_segments(hits: np.ndarray, p: np.ndarray, n: int, jump_distance: float, min_points: int) -> np.ndarray:
-    """Cluster label per hit (beams ``hits`` (M,) in order, points ``p``
-    (M, 2)), -1 for the hits of small clusters; see ``segment_jumps``.
+def _hit_segments(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, n_beams: int, jump_distance: float,
+                  min_points: int) -> np.ndarray:
+    """Cluster label per hit, -1 for the hits of small clusters (see
+    ``segment_jumps``), over a batch of scans at once: ``beams`` (M,) the
+    hits' beam indices, in beam order within each scan, ``points`` (M, 2)
+    their points, ``scans`` (M,) their scan, non-decreasing. Labels run
+    0..K-1 over the batch, scan by scan, each scan's numbered as
+    ``segment_jumps`` numbers them.
 
-    A few whole-array calls per scan, scalars in Python: at 5 scans per
-    control step numpy's per-call overhead is the cost, not the arithmetic.
+    Whole-array calls only: at 5 scans per control step numpy's per-call
+    overhead is the cost, not the arithmetic, so a batch pays it once.
     """
-    m = len(hits)
-    step = p[1:] - p[:-1]  # hit j to hit j+1
+    m = len(beams)
+    same = scans[1:] == scans[:-1]
+    step = points[1:] - points[:-1]  # hit j to hit j+1
     step *= step
-    link = (step[:, 0] + step[:, 1] <= jump_distance**2) & (hits[1:] - hits[:-1] == 1)
-    first, last = p[0].tolist(), p[-1].tolist()
-    dx, dy = first[0] - last[0], first[1] - last[1]
-    wraps = int(hits[0]) + n - int(hits[-1]) == 1 and dx * dx + dy * dy <= jump_distance**2
+    link = step[:, 0] + step[:, 1] <= jump_distance**2
+    link &= beams[1:] - beams[:-1] == 1
+    link &= same
     starts = np.empty(m, dtype=bool)
-    starts[0] = not wraps
+    starts[0] = True
     np.logical_not(link, out=starts[1:])
-    if not starts.any():  # one closed ring
-        segment = np.zeros(m, dtype=np.int64)
-    else:
-        # Numbered from the first start, so one that wraps past the last beam
-        # keeps the label it began with: the hits before the first start
-        # (numbered -1 here) belong to the last segment.
+    boundary = np.empty(m, dtype=bool)
+    boundary[0] = True
+    np.logical_not(same, out=boundary[1:])
+    first = np.flatnonzero(boundary)  # each scan's first hit
+    last = np.empty_like(first)
+    last[:-1] = first[1:] - 1
+    last[-1] = m - 1
+    # The sweep wraps: a scan's last hit links to its first across the seam.
+    gap = points[first] - points[last]
+    gap *= gap
+    wraps = (beams[first] == 0) & (beams[last] == n_beams - 1) & (gap[:, 0] + gap[:, 1] <= jump_distance**2)
+    if not wraps.any():
         segment = np.cumsum(starts) - 1
-        if wraps:
-            segment[segment < 0] = segment[-1]
+    else:
+        starts[first] = ~wraps
+        ring = wraps & (np.add.reduceat(starts, first) == 0)
+        starts[first[ring]] = True  # one closed ring: one segment
+        segment = np.cumsum(starts) - 1
+        # A wrapping segment keeps the label it began with: the hits before
+        # their scan's first start (they still carry the number before it)
+        # belong to the scan's last segment.
+        wrapping = np.flatnonzero(wraps & ~ring)
+        for s in wrapping.tolist():  # a scan or two per batch
+            i, j = first[s], last[s]
+            prefix = segment[i:j + 1] == segment[i]
+            segment[i:j + 1][prefix] = segment[j]
     counts = np.bincount(segment)
     keep = counts >= min_points
     if keep.all():
@@ -135,7 +157,8 @@ def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> 
     x = points[:, 0]
     hits = np.flatnonzero(x == x)  # not NaN
     if len(hits):
-        labels[hits] = _hit_segments(hits, points[hits], len(points), jump_distance, min_points)
+        labels[hits] = _hit_segments(hits, points[hits], np.zeros(len(hits), dtype=int), len(points), jump_distance,
+                                     min_points)
     return labels
 
 
@@ -151,53 +174,68 @@ def cluster_dbscan(points: np.ndarray, eps: float, min_points: int) -> np.ndarra
 def cluster_centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, radius: float) -> Detections:
     """Bias-corrected centre and half-width of every cluster 0..K-1 of ``points``."""
     member = labels >= 0
-    return _centres(points[member], labels[member], origin, radius)
-
-
-def _centres(points: np.ndarray, labels: np.ndarray, origin: np.ndarray, radius: float) -> Detections:
-    """``cluster_centres`` of member points (M, 2) with labels 0..K-1 (M,),
-    in beam order. Sums are ``bincount``s in point order, so the floats do
-    not depend on how the points were grouped."""
+    labels = labels[member]
     k = int(labels.max()) + 1 if len(labels) else 0
+    return Detections(*_centres(points[member], labels, k, origin, origin, radius))
+
+
+def _centres(points: np.ndarray, labels: np.ndarray, k: int, origin, cluster_origin, radius: float) -> tuple:
+    """(centres, half_widths, counts) of member points (M, 2) with labels
+    0..K-1 (M,), each point seen from ``origin`` ((2,) or one row per point)
+    and each cluster from ``cluster_origin`` ((2,) or (K, 2)), the same
+    sensor. Sums are ``bincount``s in point order, so the floats do not
+    depend on how many scans are batched."""
     if k == 0:
-        return Detections(np.empty((0, 2)), np.empty(0), np.empty(0, dtype=int))
+        return np.empty((0, 2)), np.empty(0), np.empty(0, dtype=int)
     counts = np.bincount(labels, minlength=k)
     # x and y sums in one bincount: bin 2·label + axis.
     xy = np.empty((len(labels), 2), dtype=np.int64)
     np.multiply(labels, 2, out=xy[:, 0])
     np.add(xy[:, 0], 1, out=xy[:, 1])
     centroid = np.bincount(xy.ravel(), points.ravel(), 2 * k).reshape(k, 2) / counts[:, None]
-    bearing = centroid - origin
+    bearing = centroid - cluster_origin
     bearing /= np.sqrt(np.square(bearing).sum(axis=1, keepdims=True))  # np.linalg.norm's arithmetic
     across = bearing[:, ::-1] * (-1.0, 1.0)
-    along = np.einsum("ij,ij->i", points - origin, bearing[labels])  # range along the cluster's bearing
-    lateral = np.einsum("ij,ij->i", points - centroid[labels], across[labels])
+    # Per point: its cluster's bearing, across and centroid, gathered at once.
+    frame = np.concatenate((bearing, across, centroid), axis=1).take(labels, axis=0)
+    along = np.einsum("ij,ij->i", points - origin, frame[:, 0:2])  # range along the cluster's bearing
+    lateral = np.einsum("ij,ij->i", points - frame[:, 4:6], frame[:, 2:4])
     behind = radius**2 - np.square(lateral)
     np.maximum(behind, 0.0, out=behind)
     np.sqrt(behind, out=behind)
     behind += along
     depth = np.bincount(labels, behind, k) / counts
-    centres = origin + bearing * depth[:, None]
-    order = np.argsort(labels, kind="stable")
+    centres = cluster_origin + bearing * depth[:, None]
     first = np.cumsum(counts) - counts
-    lateral = lateral[order]
+    lateral = lateral.take(np.argsort(labels, kind="stable"))
     half_widths = 0.5 * (np.maximum.reduceat(lateral, first) - np.minimum.reduceat(lateral, first))
-    return Detections(centres, half_widths, counts)
+    return centres, half_widths, counts
+
+
+def _map_hits(points: np.ndarray, origin, obstacles, distance: float, per_metre: float) -> np.ndarray:
+    """(M,) True where a point (M, 2) (finite) lies within ``distance`` plus
+    ``per_metre`` times its range from ``origin`` ((2,) or one row per point)
+    of an obstacle."""
+    tolerance = distance
+    if per_metre > 0.0:
+        offset = points - origin
+        tolerance = distance + per_metre * np.hypot(offset[:, 0], offset[:, 1])
+    return obstacles.clearance(points) < tolerance
+
+
+def _map_filter_on(obstacles, distance: float, per_metre: float) -> bool:
+    return (distance > 0.0 or per_metre > 0.0) and obstacles is not None and len(obstacles) > 0
 
 
 def drop_map_hits(points: np.ndarray, obstacles, distance: float, origin=None, per_metre: float = 0.0) -> np.ndarray:
     """``points`` (n_beams, 2) with the hits within ``distance`` (plus
     ``per_metre`` times their range from ``origin``) of a known obstacle (an
     ``ObstacleMap``) turned into misses (NaN), beam order kept."""
-    if (distance <= 0.0 and per_metre <= 0.0) or obstacles is None or not len(obstacles):
+    if not _map_filter_on(obstacles, distance, per_metre):
         return points
     hit = ~np.isnan(points[:, 0])
     near = np.zeros(len(points), dtype=bool)
-    tolerance = distance
-    if per_metre > 0.0:
-        offset = points[hit] - np.asarray(origin, dtype=float)
-        tolerance = distance + per_metre * np.hypot(offset[:, 0], offset[:, 1])
-    near[hit] = obstacles.clearance(points[hit]) < tolerance
+    near[hit] = _map_hits(points[hit], np.asarray(origin, dtype=float), obstacles, distance, per_metre)
     if near.any():
         points = points.copy()
         points[near] = np.nan
@@ -211,17 +249,43 @@ def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> D
     for misses (``lidar.beam_points``); ``origin`` (2,): the sensor position.
     """
     origin = np.asarray(origin, dtype=float)
+    hit = ~np.isnan(points[:, 0])
     if config.method == "jump":
-        x = points[:, 0]
-        hits = np.flatnonzero(x == x)  # not NaN
-        if len(hits) == 0:
-            return _centres(points[:0], hits, origin, config.human_radius)
-        points = points[hits]
-        labels = _hit_segments(hits, points, len(x), config.jump_distance, config.min_points)
-    else:
-        points = points[~np.isnan(points[:, 0])]
-        labels = cluster_dbscan(points, config.dbscan_eps, config.min_points)
-    member = labels >= 0
-    if not member.all():
-        points, labels = points[member], labels[member]
-    return _centres(points, labels, origin, config.human_radius)
+        beams = np.flatnonzero(hit)
+        return detect_scans(beams, points[beams], np.zeros(len(beams), dtype=int), origin[None], len(points),
+                            config)[0]
+    points = points[hit]
+    labels = cluster_dbscan(points, config.dbscan_eps, config.min_points)
+    return cluster_centres(points, labels, origin, config.human_radius)
+
+
+def detect_scans(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, origins: np.ndarray, n_beams: int,
+                 config: DetectionConfig, obstacles=None) -> list[Detections]:
+    """``detect`` on each of a batch of S scans (jump method), given by their
+    hits: ``beams`` (M,) the beam of each hit, in beam order within a scan;
+    ``points`` (M, 2) its world-frame point; ``scans`` (M,) its scan (0..S-1,
+    non-decreasing); ``origins`` (S, 2) the sensor positions. With
+    ``obstacles`` (an ``ObstacleMap``) the hits near them are dropped first,
+    as ``drop_map_hits`` drops them. The same floats as one scan at a time.
+    """
+    if _map_filter_on(obstacles, config.map_filter_distance, config.map_filter_per_metre) and len(beams):
+        keep = ~_map_hits(points, origins.take(scans, axis=0), obstacles, config.map_filter_distance,
+                          config.map_filter_per_metre)
+        beams, points, scans = beams[keep], points[keep], scans[keep]
+    k = 0
+    if len(beams):
+        labels = _hit_segments(beams, points, scans, n_beams, config.jump_distance, config.min_points)
+        member = labels >= 0
+        if not member.all():
+            points, labels, scans = points[member], labels[member], scans[member]
+        if len(labels):
+            k = int(labels.max()) + 1
+    if k == 0:
+        empty = Detections(np.empty((0, 2)), np.empty(0), np.empty(0, dtype=int))
+        return [empty] * len(origins)
+    cluster_scan = np.empty(k, dtype=int)
+    cluster_scan[labels] = scans  # every member of a cluster is of one scan
+    centres, half_widths, counts = _centres(points, labels, k, origins.take(scans, axis=0),
+                                            origins.take(cluster_scan, axis=0), config.human_radius)
+    bounds = np.searchsorted(cluster_scan, np.arange(len(origins) + 1)).tolist()  # clusters are numbered scan by scan
+    return [Detections(centres[a:b], half_widths[a:b], counts[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
