@@ -136,6 +136,7 @@ class PoseError:
     def __init__(self, config: PoseErrorConfig, period: float) -> None:
         self.sigma = np.array([config.position_sigma, config.position_sigma, config.heading_sigma])
         self.decay = math.exp(-period / config.correlation_time)
+        self._innovation = math.sqrt(1.0 - self.decay * self.decay) * self.sigma  # σ of each step's fresh noise
         self.value = np.zeros(3)
 
     def reset(self, rng: np.random.Generator) -> np.ndarray:
@@ -143,8 +144,7 @@ class PoseError:
         return self.value
 
     def advance(self, rng: np.random.Generator) -> np.ndarray:
-        a = self.decay
-        self.value = a * self.value + math.sqrt(1.0 - a * a) * self.sigma * rng.standard_normal(3)
+        self.value = self.decay * self.value + self._innovation * rng.standard_normal(3)
         return self.value
 
 
@@ -156,8 +156,8 @@ def assign_slots(slots: np.ndarray, track_ids: np.ndarray, track_positions: np.n
     a dozen tracks are cheaper so than with numpy's set routines.)"""
     n = len(slots)
     d = track_positions - robot_position
-    order = np.argsort(d[:, 0] ** 2 + d[:, 1] ** 2, kind="stable")
-    kept = track_ids[order[:n]].tolist()  # nearest first
+    d *= d
+    kept = track_ids.take((d[:, 0] + d[:, 1]).argsort(kind="stable")[:n]).tolist()  # nearest first
     keep = set(kept)
     new = [slot if slot in keep else EMPTY for slot in slots.tolist()]
     placed = set(new)
@@ -338,9 +338,10 @@ class Sensing:
                                 self._obstacles)
         origin = origin + error[:2]
         heading = heading + error[2]
-        beams = np.flatnonzero(np.isfinite(ranges))
+        beams = np.isfinite(ranges).nonzero()[0]
         # beam_points' floats, at the hits only
-        points = origin + ranges[beams, None] * beam_directions(heading, lidar).take(beams, axis=0)
+        points = ranges.take(beams)[:, None] * beam_directions(heading, lidar).take(beams, axis=0)
+        points += origin
         self._pending.append((beams, points, origin, heading, (moment, error) if ends_sample else None))
 
     def _flush(self) -> None:
@@ -356,7 +357,7 @@ class Sensing:
             # The map's walls are not people: their hits never reach the clusterer.
             found = detect_scans(np.concatenate([scan[0] for scan in pending]),
                                  np.concatenate([scan[1] for scan in pending]),
-                                 np.repeat(np.arange(len(pending)), [len(scan[0]) for scan in pending]),
+                                 np.arange(len(pending)).repeat([len(scan[0]) for scan in pending]),
                                  np.array([scan[2] for scan in pending]), self.lidar_config.n_beams, detection,
                                  self._obstacles)
         else:
@@ -377,9 +378,9 @@ class Sensing:
         positions = np.zeros((len(slots), 2))
         velocities = np.zeros((len(slots), 2))
         filled = slots != EMPTY
-        if filled.any():
-            rows = np.searchsorted(tracks.ids, slots[filled])  # track ids are increasing
-            positions[filled] = tracks.positions[rows]
-            velocities[filled] = tracks.velocities[rows]
+        if np.count_nonzero(filled):
+            rows = tracks.ids.searchsorted(slots[filled])  # track ids are increasing
+            positions[filled] = tracks.positions.take(rows, axis=0)
+            velocities[filled] = tracks.velocities.take(rows, axis=0)
         self.timeline.record(moment.robot_position + error[:2], moment.robot_velocity,
                              moment.robot_heading + error[2], positions, velocities, slots)

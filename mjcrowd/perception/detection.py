@@ -115,7 +115,7 @@ def _hit_segments(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, n_be
     boundary = np.empty(m, dtype=bool)
     boundary[0] = True
     np.logical_not(same, out=boundary[1:])
-    first = np.flatnonzero(boundary)  # each scan's first hit
+    first = boundary.nonzero()[0]  # each scan's first hit
     last = np.empty_like(first)
     last[:-1] = first[1:] - 1
     last[-1] = m - 1
@@ -123,26 +123,29 @@ def _hit_segments(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, n_be
     gap = points[first] - points[last]
     gap *= gap
     wraps = (beams[first] == 0) & (beams[last] == n_beams - 1) & (gap[:, 0] + gap[:, 1] <= jump_distance**2)
-    if not wraps.any():
-        segment = np.cumsum(starts) - 1
+    if not np.count_nonzero(wraps):
+        segment = starts.cumsum()
+        segment -= 1
     else:
         starts[first] = ~wraps
         ring = wraps & (np.add.reduceat(starts, first) == 0)
         starts[first[ring]] = True  # one closed ring: one segment
-        segment = np.cumsum(starts) - 1
+        segment = starts.cumsum()
+        segment -= 1
         # A wrapping segment keeps the label it began with: the hits before
         # their scan's first start (they still carry the number before it)
         # belong to the scan's last segment.
-        wrapping = np.flatnonzero(wraps & ~ring)
-        for s in wrapping.tolist():  # a scan or two per batch
+        for s in (wraps & ~ring).nonzero()[0].tolist():  # a scan or two per batch
             i, j = first[s], last[s]
             prefix = segment[i:j + 1] == segment[i]
             segment[i:j + 1][prefix] = segment[j]
-    counts = np.bincount(segment)
-    keep = counts >= min_points
-    if keep.all():
-        return segment
-    return np.where(keep[segment], np.cumsum(keep)[segment] - 1, -1)
+    keep = np.bincount(segment) >= min_points
+    kept = np.count_nonzero(keep)
+    if kept == len(keep):
+        return segment, kept
+    renumbered = keep.cumsum()
+    renumbered -= 1
+    return np.where(keep.take(segment), renumbered.take(segment), -1), kept
 
 
 def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> np.ndarray:
@@ -158,7 +161,7 @@ def segment_jumps(points: np.ndarray, jump_distance: float, min_points: int) -> 
     hits = np.flatnonzero(x == x)  # not NaN
     if len(hits):
         labels[hits] = _hit_segments(hits, points[hits], np.zeros(len(hits), dtype=int), len(points), jump_distance,
-                                     min_points)
+                                     min_points)[0]
     return labels
 
 
@@ -194,7 +197,8 @@ def _centres(points: np.ndarray, labels: np.ndarray, k: int, origin, cluster_ori
     np.add(xy[:, 0], 1, out=xy[:, 1])
     centroid = np.bincount(xy.ravel(), points.ravel(), 2 * k).reshape(k, 2) / counts[:, None]
     bearing = centroid - cluster_origin
-    bearing /= np.sqrt(np.square(bearing).sum(axis=1, keepdims=True))  # np.linalg.norm's arithmetic
+    square = bearing * bearing
+    bearing /= np.sqrt(square[:, 0] + square[:, 1])[:, None]  # np.linalg.norm's arithmetic
     across = bearing[:, ::-1] * (-1.0, 1.0)
     # Per point: its cluster's bearing, across and centroid, gathered at once.
     frame = np.concatenate((bearing, across, centroid), axis=1).take(labels, axis=0)
@@ -206,8 +210,9 @@ def _centres(points: np.ndarray, labels: np.ndarray, k: int, origin, cluster_ori
     behind += along
     depth = np.bincount(labels, behind, k) / counts
     centres = cluster_origin + bearing * depth[:, None]
-    first = np.cumsum(counts) - counts
-    lateral = lateral.take(np.argsort(labels, kind="stable"))
+    first = counts.cumsum()
+    first -= counts
+    lateral = lateral.take(labels.argsort(kind="stable"))
     half_widths = 0.5 * (np.maximum.reduceat(lateral, first) - np.minimum.reduceat(lateral, first))
     return centres, half_widths, counts
 
@@ -251,7 +256,7 @@ def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> D
     origin = np.asarray(origin, dtype=float)
     hit = ~np.isnan(points[:, 0])
     if config.method == "jump":
-        beams = np.flatnonzero(hit)
+        beams = hit.nonzero()[0]
         return detect_scans(beams, points[beams], np.zeros(len(beams), dtype=int), origin[None], len(points),
                             config)[0]
     points = points[hit]
@@ -274,12 +279,10 @@ def detect_scans(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, origi
         beams, points, scans = beams[keep], points[keep], scans[keep]
     k = 0
     if len(beams):
-        labels = _hit_segments(beams, points, scans, n_beams, config.jump_distance, config.min_points)
+        labels, k = _hit_segments(beams, points, scans, n_beams, config.jump_distance, config.min_points)
         member = labels >= 0
-        if not member.all():
-            points, labels, scans = points[member], labels[member], scans[member]
-        if len(labels):
-            k = int(labels.max()) + 1
+        if np.count_nonzero(member) < len(member):
+            points, labels, scans = points.compress(member, axis=0), labels.compress(member), scans.compress(member)
     if k == 0:
         empty = Detections(np.empty((0, 2)), np.empty(0), np.empty(0, dtype=int))
         return [empty] * len(origins)
@@ -287,5 +290,5 @@ def detect_scans(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, origi
     cluster_scan[labels] = scans  # every member of a cluster is of one scan
     centres, half_widths, counts = _centres(points, labels, k, origins.take(scans, axis=0),
                                             origins.take(cluster_scan, axis=0), config.human_radius)
-    bounds = np.searchsorted(cluster_scan, np.arange(len(origins) + 1)).tolist()  # clusters are numbered scan by scan
+    bounds = cluster_scan.searchsorted(np.arange(len(origins) + 1)).tolist()  # clusters are numbered scan by scan
     return [Detections(centres[a:b], half_widths[a:b], counts[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]

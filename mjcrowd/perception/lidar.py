@@ -237,7 +237,7 @@ class MujocoLidar:
         types = model.geom_type[self._candidates]
         self._round = np.isin(types, (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER))
         self._any_round = bool(self._round.any())
-        self._cached_bounds = None
+        self._unbounded = np.full(len(self._candidates), np.inf)
         # A zero rbound means unbounded (planes, height fields): no culling then.
         self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
 
@@ -252,10 +252,9 @@ class MujocoLidar:
         ranges.fill(np.inf)
         beams = self._beams_to_cast(rotation) if self.cull else None
         if beams is None:
-            beams = self._every_beam
-            vec = self._vec
+            beams, vec = self._every_beam, self._vec
         else:
-            vec = self._vec[beams]
+            vec = self._vec.take(beams, axis=0)
             self.geom_ids.fill(-1)
         cast = len(beams)
         if cast:
@@ -264,74 +263,80 @@ class MujocoLidar:
                             ids, dist, None, cast, self.config.max_range)
             self.geom_ids[beams] = ids
             # mj_multiRay writes -1 for a miss; the noise goes on the hits in beam order.
-            hit = (ids >= 0) & (dist <= self.config.max_range)
-            found = dist[hit]
+            hit = ids >= 0
+            hit &= dist <= self.config.max_range
+            found = dist.compress(hit)
             if rng is not None and self.config.range_sigma != 0.0:
                 found += rng.normal(0.0, self.config.range_sigma, len(found))
                 np.maximum(found, 0.0, out=found)
-            ranges[beams[hit]] = found
+            ranges[beams.compress(hit)] = found
         self.origin[:] = self._pnt[:2]
         self.heading = math.atan2(rotation[1, 0], rotation[0, 0])
         return ranges
 
-    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The candidates' bounding-sphere radii and (round geoms) radii, each
-        widened by a hair against rounding; read from the model and cached
-        until it changes (a scene's obstacle pool is resized at reset)."""
-        model = self.model
-        rbound = model.geom_rbound[self._candidates]
-        radius = model.geom_size[self._candidates, 0]
-        cached = self._cached_bounds
-        if cached is None or not (np.array_equal(cached[0], rbound) and np.array_equal(cached[1], radius)):
-            widened = (rbound * (1.0 + 1e-9) + 1e-9, radius * (1.0 + 1e-9) + 1e-9)
-            self._cached_bounds = cached = (rbound, radius, *widened)
-        return cached[2], cached[3]
-
     def _beams_to_cast(self, rotation: np.ndarray) -> np.ndarray | None:
         """Indices of the beams that may hit a candidate geom; None: all of them.
 
-        Whole-array calls over the candidates, no boolean subsets until the
-        end: at 5 scans per control step the call count is the cost.
+        Whole-array calls over the candidates in numpy's C entry points
+        (``take``, ``compress``, ``count_nonzero``, ``nonzero``): at 5 scans
+        per control step the number of calls is the cost, not the arithmetic.
         """
-        data = self.data
-        relative = data.geom_xpos[self._candidates] - self._pnt  # (C, 3)
+        data, model, candidates = self.data, self.model, self._candidates
+        relative = data.geom_xpos.take(candidates, axis=0)
+        relative -= self._pnt  # (C, 3)
         up = rotation[:, 2]
         height = relative @ up  # above the scan plane
-        rbound, radius = self._bounds()
+        # Read at every scan: a scene's obstacle pool is resized at reset.
+        rbound = model.geom_rbound.take(candidates)
+        rbound *= 1.0 + 1e-9
+        rbound += 1e-9
         cut = np.abs(height) < rbound
-        if not cut.any():
-            return np.empty(0, dtype=int)
-        reach = rbound * rbound - height * height
+        cuts = np.count_nonzero(cut)
+        if not cuts:
+            return self._every_beam[:0]
+        reach = rbound * rbound
+        reach -= height * height
         np.maximum(reach, 0.0, out=reach)
         np.sqrt(reach, out=reach)  # radius of the cut disc
         if self._any_round:
             # A round geom lies within its radius of its axis, so its cut lies
             # within radius / cos(tilt) of where the axis meets the plane.
-            axes = data.geom_xmat[self._candidates][:, 2::3]  # each geom's z axis
+            axes = data.geom_xmat.take(candidates, axis=0)[:, 2::3]  # each geom's z axis
             cos_tilt = axes @ up
             upright = np.abs(cos_tilt) > 0.5
             upright &= self._round
-            shift = np.divide(height, cos_tilt, out=np.zeros_like(height), where=upright)
+            shift = np.divide(height, cos_tilt, out=np.zeros(len(height)), where=upright)
             relative -= axes * shift[:, None]  # 0 for the others: unchanged
-            tight = np.divide(radius, np.abs(cos_tilt), out=np.full_like(height, np.inf), where=upright)
+            radius = model.geom_size[:, 0].take(candidates)
+            radius *= 1.0 + 1e-9
+            radius += 1e-9
+            np.abs(cos_tilt, out=cos_tilt)
+            tight = np.divide(radius, cos_tilt, out=self._unbounded.copy(), where=upright)
             np.minimum(reach, tight, out=reach)
-        if not cut.all():
-            relative, reach = relative[cut], reach[cut]
-        x, y = (relative @ rotation[:, :2]).T
+        if cuts < len(cut):
+            relative, reach = relative.compress(cut, axis=0), reach.compress(cut)
+        planar = relative @ rotation[:, :2]
+        x, y = planar[:, 0], planar[:, 1]
         distance = np.hypot(x, y)
-        if (distance <= reach).any():  # the sensor is inside one: every beam may hit
+        if np.count_nonzero(distance <= reach):  # the sensor is inside one: every beam may hit
             return None
         n = self.config.n_beams
-        half = np.arcsin(reach / distance) * (n / (2.0 * math.pi))  # in beams
-        centre = (np.arctan2(y, x) + math.pi) * (n / (2.0 * math.pi))  # beam k points at -π + k·step
-        low = np.floor(centre - half).astype(int) - 1
-        high = np.ceil(centre + half).astype(int) + 1
-        if (high - low + 1 >= n).any():
+        per_radian = n / (2.0 * math.pi)
+        half = np.arcsin(reach / distance)
+        half *= per_radian  # in beams
+        centre = np.arctan2(y, x)
+        centre += math.pi
+        centre *= per_radian  # beam k points at -π + k·step
+        low = np.floor(centre - half).astype(int)
+        low -= 1
+        high = np.ceil(centre + half).astype(int)
+        high += 1
+        if np.count_nonzero(high - low >= n - 1):
             return None
         # The union of the intervals [lo, hi] (mod n) by a difference array: +1
         # where one starts, -1 past its end; a wrapping one also covers beam 0 on.
         lo, hi = low % n, high % n
-        marks = np.bincount(lo, minlength=n + 1) - np.bincount(hi + 1, minlength=n + 1)
+        marks = np.bincount(lo, minlength=n + 1)
+        marks -= np.bincount(hi + 1, minlength=n + 1)
         marks[0] += np.count_nonzero(lo > hi)
-        selected = np.cumsum(marks[:n]) > 0
-        return np.flatnonzero(selected)
+        return (marks[:n].cumsum() > 0).nonzero()[0]

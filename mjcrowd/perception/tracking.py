@@ -120,6 +120,8 @@ class Tracker:
         self._R = config.measurement_sigma**2 * np.eye(2)
         self._R_gate = config.association_sigma**2 * np.eye(2)
         self._max_coast = int(np.floor(config.max_coast_time / dt + 1e-9))
+        self._P0 = config.initial_variance * np.eye(4)
+        self._no_pairs = np.empty(0, dtype=int)
         self.reset()
 
     def reset(self) -> None:
@@ -135,31 +137,38 @@ class Tracker:
         """Predict, associate ``detections`` (M, 2), update, delete, give birth;
         returns the confirmed tracks."""
         z = np.asarray(detections, dtype=float).reshape(-1, 2)
-        if len(self._x):
+        k = len(self._x)
+        if k:
             self._predict()
             rows, cols = self._associate(z)
-            self._update(rows, z[cols])
-            missed = np.ones(len(self._x), dtype=bool)
+            if len(rows):
+                self._update(rows, z.take(cols, axis=0))
+                self._hits[rows] += 1
+            missed = np.empty(k, dtype=bool)
+            missed.fill(True)
             missed[rows] = False
-            self._hits[rows] += 1
             self._misses = (self._misses + 1) * missed  # consecutive: 0 after a detection
             self._delete(missed)
             if len(cols) < len(z):
                 unassigned = np.ones(len(z), dtype=bool)
                 unassigned[cols] = False
-                self._birth(z[unassigned])
+                self._birth(z.compress(unassigned, axis=0))
         else:
             self._birth(z)
         return self.tracks()
 
     def tracks(self, include_tentative: bool = False) -> Tracks:
-        sigma = np.sqrt(np.maximum(self._P[:, 0, 0], self._P[:, 1, 1]))
-        if include_tentative or (self._hits >= self.config.confirm_hits).all():
+        P = self._P
+        sigma = np.sqrt(np.maximum(P[:, 0, 0], P[:, 1, 1]))
+        confirmed = self._hits >= self.config.confirm_hits
+        if include_tentative or np.count_nonzero(confirmed) == len(confirmed):
             return Tracks(self._ids.copy(), self._x[:, :2].copy(), self._x[:, 2:].copy(), sigma)
-        keep = self._hits >= self.config.confirm_hits
-        return Tracks(self._ids[keep], self._x[keep, :2], self._x[keep, 2:], sigma[keep])
+        x = self._x.compress(confirmed, axis=0)
+        return Tracks(self._ids.compress(confirmed), x[:, :2].copy(), x[:, 2:].copy(), sigma.compress(confirmed))
 
     # -- the filter ------------------------------------------------------------
+    # numpy's C entry points (take, compress, count_nonzero) where they do: at
+    # 5 scans per control step, the number of calls is the cost.
 
     def _predict(self) -> None:
         self._x = self._x @ self._F.T
@@ -167,23 +176,23 @@ class Tracker:
 
     def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Track rows and detection columns of the gated optimal assignment."""
-        if len(self._x) == 0 or len(z) == 0:
-            return np.empty(0, dtype=int), np.empty(0, dtype=int)
+        if len(z) == 0:
+            return self._no_pairs, self._no_pairs
         S_inv = _inverse_2x2(self._P[:, :2, :2] + self._R_gate)  # (K, 2, 2)
         innovation = z[None, :, :] - self._x[:, None, :2]  # (K, M, 2)
         d2 = np.einsum("kmi,kij,kmj->km", innovation, S_inv, innovation)
         # Out-of-gate pairs get a cost above any in-gate one, then are dropped:
         # the assignment must not trade a gated pair for an impossible one.
-        cost = np.where(d2 <= self.config.gate, d2, 1e6)
-        rows, cols = _assignment()(cost)
-        inside = d2[rows, cols] <= self.config.gate
-        return rows[inside], cols[inside]
+        gated = d2 <= self.config.gate
+        rows, cols = _assignment()(np.where(gated, d2, 1e6))
+        inside = gated[rows, cols]
+        if np.count_nonzero(inside) == len(inside):
+            return rows, cols
+        return rows.compress(inside), cols.compress(inside)
 
     def _update(self, rows: np.ndarray, z: np.ndarray) -> None:
-        if len(rows) == 0:
-            return
         every = len(rows) == len(self._x)  # rows are sorted and distinct: then 0..K-1
-        x, P = (self._x, self._P) if every else (self._x[rows], self._P[rows])
+        x, P = (self._x, self._P) if every else (self._x.take(rows, axis=0), self._P.take(rows, axis=0))
         S_inv = _inverse_2x2(P[:, :2, :2] + self._R)
         gain = P[:, :, :2] @ S_inv  # (n, 4, 2): P Hᵀ S⁻¹ with H = [I 0]
         x = x + np.einsum("nij,nj->ni", gain, z - x[:, :2])
@@ -197,13 +206,15 @@ class Tracker:
 
     def _delete(self, missed: np.ndarray) -> None:
         c = self.config
-        sigma2 = np.maximum(self._P[:, 0, 0], self._P[:, 1, 1])
-        tentative = self._hits < c.confirm_hits
-        dead = (sigma2 > c.max_position_sigma**2) | (self._misses > self._max_coast) | (tentative & missed)
-        if dead.any():
+        P = self._P
+        dead = np.maximum(P[:, 0, 0], P[:, 1, 1]) > c.max_position_sigma**2
+        dead |= self._misses > self._max_coast
+        missed &= self._hits < c.confirm_hits  # a tentative track dies at its first miss
+        dead |= missed
+        if np.count_nonzero(dead):
             alive = ~dead
-            self._x, self._P, self._ids = self._x[alive], self._P[alive], self._ids[alive]
-            self._hits, self._misses = self._hits[alive], self._misses[alive]
+            self._x, self._P = self._x.compress(alive, axis=0), P.compress(alive, axis=0)
+            self._ids, self._hits, self._misses = (a.compress(alive) for a in (self._ids, self._hits, self._misses))
 
     def _birth(self, z: np.ndarray) -> None:
         n = len(z)
@@ -212,8 +223,8 @@ class Tracker:
         x = np.zeros((n, 4))
         x[:, :2] = z
         self._x = np.concatenate((self._x, x))
-        self._P = np.concatenate((self._P, np.broadcast_to(self.config.initial_variance * np.eye(4), (n, 4, 4))))
-        self._ids = np.concatenate((self._ids, self._next_id + np.arange(n)))
+        self._P = np.concatenate((self._P, np.broadcast_to(self._P0, (n, 4, 4))))
+        self._ids = np.concatenate((self._ids, np.arange(self._next_id, self._next_id + n)))
         self._next_id += n
         self._hits = np.concatenate((self._hits, np.ones(n, dtype=int)))
         self._misses = np.concatenate((self._misses, np.zeros(n, dtype=int)))
