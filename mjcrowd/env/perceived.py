@@ -211,6 +211,7 @@ class Sensing:
             self.pose_error = PoseError(perception.pose_error, self.sample_period)
             self._radii = np.full(n, config.human.radius)
             self._slots = np.full(n, EMPTY)
+            self._slotted = None  # the track ids the slots hold, all of them, while they are at most N
             self._tracks = None
             if self._hooked:
                 from mjcrowd.perception.lidar import MujocoLidar
@@ -238,6 +239,7 @@ class Sensing:
             self.tracker.reset()
             self.metrics.reset()
             self._slots[:] = EMPTY
+            self._slotted = None  # the track ids the slots hold, all of them, while they are at most N
             self._tracks = None
             self._last_scan = None
             self._pending = []
@@ -374,12 +376,19 @@ class Sensing:
     def _record(self, moment: Moment, error: np.ndarray, tracks: Tracks) -> None:
         """The sample of ``moment`` as perceived: pose estimate and tracks in slots."""
         self._tracks = tracks
-        self._slots = slots = assign_slots(self._slots, tracks.ids, tracks.positions, moment.robot_position + error[:2])
+        ids = tracks.ids.tolist()
+        if ids != self._slotted:
+            # The tracks changed (or more than N compete for the slots by distance):
+            # assign anew. Otherwise every track keeps its slot, as assign_slots would.
+            self._slots = slots = assign_slots(self._slots, tracks.ids, tracks.positions,
+                                               moment.robot_position + error[:2])
+            self._filled = filled = slots != EMPTY
+            self._rows = tracks.ids.searchsorted(slots[filled])  # track ids are increasing
+            self._slotted = ids if len(ids) <= len(slots) else None
+        slots, filled, rows = self._slots, self._filled, self._rows
         positions = np.zeros((len(slots), 2))
         velocities = np.zeros((len(slots), 2))
-        filled = slots != EMPTY
-        if np.count_nonzero(filled):
-            rows = tracks.ids.searchsorted(slots[filled])  # track ids are increasing
+        if len(rows):
             positions[filled] = tracks.positions.take(rows, axis=0)
             velocities[filled] = tracks.velocities.take(rows, axis=0)
         self.timeline.record(moment.robot_position + error[:2], moment.robot_velocity,

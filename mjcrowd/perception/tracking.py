@@ -95,18 +95,24 @@ class Tracks:
         return np.column_stack((self.ids, self.positions, self.velocities, self.position_sigmas))
 
 
-# The adjugate of [[a, b], [c, d]] is [[d, -b], [-c, a]]: the matrix flipped
-# on both axes and transposed, with these signs.
-_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+# The adjugate of [[a, b], [c, d]] is [[d, -b], [-c, a]]: flattened, entries
+# 3, 1, 2, 0 with these signs.
+_ADJUGATE_ORDER = np.array([3, 1, 2, 0])
+_ADJUGATE_SIGNS = np.array([1.0, -1.0, -1.0, 1.0])
 
 
 def _inverse_2x2(m: np.ndarray) -> np.ndarray:
-    """Inverses of a stack of 2x2 matrices (..., 2, 2), by the adjugate: a
-    handful of whole-array calls (np.stack of the four entries cost ~40 µs)."""
-    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-    adjugate = m[..., ::-1, ::-1].swapaxes(-1, -2) * _ADJUGATE_SIGNS
-    adjugate /= det[..., None, None]
-    return adjugate
+    """Inverses of a stack of 2x2 matrices (K, 2, 2), by the adjugate, on the
+    flattened (K, 4) rows: a few whole-array calls (np.stack of the four
+    entries, as before, cost ~40 µs)."""
+    flat = m.reshape(-1, 4)
+    a, b, c, d = flat[:, 0], flat[:, 1], flat[:, 2], flat[:, 3]
+    det = a * d
+    det -= b * c
+    inverse = flat.take(_ADJUGATE_ORDER, axis=1)
+    inverse *= _ADJUGATE_SIGNS
+    inverse /= det[:, None]
+    return inverse.reshape(m.shape)
 
 
 class Tracker:
@@ -119,6 +125,8 @@ class Tracker:
         self._Q = config.q_sigma**2 * np.eye(4)
         self._R = config.measurement_sigma**2 * np.eye(2)
         self._R_gate = config.association_sigma**2 * np.eye(2)
+        # Both innovation covariances from one addition: [0] to gate, [1] to update.
+        self._R_both = np.stack((self._R_gate, self._R))[:, None]  # (2, 1, 2, 2)
         self._max_coast = int(np.floor(config.max_coast_time / dt + 1e-9))
         self._P0 = config.initial_variance * np.eye(4)
         self._no_pairs = np.empty(0, dtype=int)
@@ -140,9 +148,9 @@ class Tracker:
         k = len(self._x)
         if k:
             self._predict()
-            rows, cols = self._associate(z)
+            rows, cols, S_inv = self._associate(z)
             if len(rows):
-                self._update(rows, z.take(cols, axis=0))
+                self._update(rows, z.take(cols, axis=0), S_inv)
                 self._hits[rows] += 1
             missed = np.empty(k, dtype=bool)
             missed.fill(True)
@@ -174,11 +182,15 @@ class Tracker:
         self._x = self._x @ self._F.T
         self._P = self._F @ self._P @ self._F.T + self._Q
 
-    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Track rows and detection columns of the gated optimal assignment."""
+    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Track rows and detection columns of the gated optimal assignment,
+        and every track's S⁻¹ for the update (None without detections)."""
         if len(z) == 0:
-            return self._no_pairs, self._no_pairs
-        S_inv = _inverse_2x2(self._P[:, :2, :2] + self._R_gate)  # (K, 2, 2)
+            return self._no_pairs, self._no_pairs, None
+        k = len(self._x)
+        # (P + R_gate)⁻¹ and (P + R)⁻¹ of every track, in one go.
+        both = _inverse_2x2((self._P[:, :2, :2] + self._R_both).reshape(2 * k, 2, 2))
+        S_inv, update_S_inv = both[:k], both[k:]  # (K, 2, 2) each
         innovation = z[None, :, :] - self._x[:, None, :2]  # (K, M, 2)
         d2 = np.einsum("kmi,kij,kmj->km", innovation, S_inv, innovation)
         # Out-of-gate pairs get a cost above any in-gate one, then are dropped:
@@ -187,13 +199,17 @@ class Tracker:
         rows, cols = _assignment()(np.where(gated, d2, 1e6))
         inside = gated[rows, cols]
         if np.count_nonzero(inside) == len(inside):
-            return rows, cols
-        return rows.compress(inside), cols.compress(inside)
+            return rows, cols, update_S_inv
+        return rows.compress(inside), cols.compress(inside), update_S_inv
 
-    def _update(self, rows: np.ndarray, z: np.ndarray) -> None:
+    def _update(self, rows: np.ndarray, z: np.ndarray, S_inv: np.ndarray) -> None:
+        """The Kalman update of tracks ``rows`` with detections ``z``; ``S_inv``
+        (K, 2, 2) is (P + R)⁻¹ of every track."""
         every = len(rows) == len(self._x)  # rows are sorted and distinct: then 0..K-1
-        x, P = (self._x, self._P) if every else (self._x.take(rows, axis=0), self._P.take(rows, axis=0))
-        S_inv = _inverse_2x2(P[:, :2, :2] + self._R)
+        if every:
+            x, P = self._x, self._P
+        else:
+            x, P, S_inv = self._x.take(rows, axis=0), self._P.take(rows, axis=0), S_inv.take(rows, axis=0)
         gain = P[:, :, :2] @ S_inv  # (n, 4, 2): P Hᵀ S⁻¹ with H = [I 0]
         x = x + np.einsum("nij,nj->ni", gain, z - x[:, :2])
         P = P - gain @ P[:, :2, :]  # (I - K H) P
