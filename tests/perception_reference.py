@@ -16,13 +16,14 @@ import math
 import numpy as np
 
 from mjcrowd.perception.detection import DetectionConfig, Detections
-from mjcrowd.perception.lidar import LidarConfig, MujocoLidar, _unit_directions
+from mjcrowd.perception.lidar import LidarConfig, MujocoLidar
 from mjcrowd.perception.tracking import TrackerConfig, Tracks, _assignment
 
 
 def _beam_directions(heading: float, config: LidarConfig) -> np.ndarray:
     c, s = math.cos(heading), math.sin(heading)
-    return _unit_directions(config.n_beams) @ np.array([[c, s], [-s, c]])
+    angles = -math.pi + np.arange(config.n_beams) * (2.0 * math.pi / config.n_beams)
+    return np.stack((np.cos(angles), np.sin(angles)), axis=1) @ np.array([[c, s], [-s, c]])
 
 
 def _compact(labels: np.ndarray, min_points: int) -> np.ndarray:

@@ -61,7 +61,7 @@ from mjcrowd.env.observation import EMPTY, ViewTimeline
 from mjcrowd.geometry import wrap_angle
 from mjcrowd.perception.config import PoseErrorConfig, whole_periods
 from mjcrowd.perception.detection import detect, detect_scans, drop_map_hits
-from mjcrowd.perception.lidar import beam_directions, scan_discs
+from mjcrowd.perception.lidar import scan_discs, unit_directions
 from mjcrowd.perception.metrics import TrackingMetrics, in_range
 from mjcrowd.perception.tracking import Tracker, Tracks
 
@@ -136,7 +136,7 @@ class PoseError:
     def __init__(self, config: PoseErrorConfig, period: float) -> None:
         self.sigma = np.array([config.position_sigma, config.position_sigma, config.heading_sigma])
         self.decay = math.exp(-period / config.correlation_time)
-        self._innovation = math.sqrt(1.0 - self.decay * self.decay) * self.sigma  # σ of each step's fresh noise
+        self._innovation = (math.sqrt(1.0 - self.decay * self.decay) * self.sigma).tolist()  # σ of each step's noise
         self.value = np.zeros(3)
 
     def reset(self, rng: np.random.Generator) -> np.ndarray:
@@ -144,7 +144,9 @@ class PoseError:
         return self.value
 
     def advance(self, rng: np.random.Generator) -> np.ndarray:
-        self.value = self.decay * self.value + self._innovation * rng.standard_normal(3)
+        # In Python floats: numpy's elementwise arithmetic, without its per-call cost.
+        a, fresh = self.decay, rng.standard_normal(3).tolist()
+        self.value = np.array([a * v + s * z for v, s, z in zip(self.value.tolist(), self._innovation, fresh)])
         return self.value
 
 
@@ -338,13 +340,9 @@ class Sensing:
             origin, heading = moment.robot_position, moment.robot_heading
             ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng,
                                 self._obstacles)
-        origin = origin + error[:2]
-        heading = heading + error[2]
         beams = np.isfinite(ranges).nonzero()[0]
-        # beam_points' floats, at the hits only
-        points = ranges.take(beams)[:, None] * beam_directions(heading, lidar).take(beams, axis=0)
-        points += origin
-        self._pending.append((beams, points, origin, heading, (moment, error) if ends_sample else None))
+        self._pending.append((beams, ranges.take(beams), origin + error[:2], float(heading + error[2]),
+                              (moment, error) if ends_sample else None))
 
     def _flush(self) -> None:
         """Detect and track the queued scans, in order, and record their
@@ -354,24 +352,31 @@ class Sensing:
         pending, self._pending = self._pending, []
         if not pending:
             return
+        n = self.lidar_config.n_beams
+        counts = [len(scan[0]) for scan in pending]
+        scans = np.arange(len(pending)).repeat(counts)
+        beams = np.concatenate([scan[0] for scan in pending])
+        origins = np.array([scan[2] for scan in pending])
+        # beam_points' floats at the hits, every scan at once: the directions
+        # are beam_directions' matrix product, one slice per scan.
+        turns = np.array([[[c, s], [-s, c]] for c, s in ((math.cos(scan[3]), math.sin(scan[3])) for scan in pending)])
+        directions = np.matmul(unit_directions(n), turns).reshape(-1, 2)
+        points = np.concatenate([scan[1] for scan in pending])[:, None] * directions.take(scans * n + beams, axis=0)
+        points += origins.take(scans, axis=0)
         detection = self.detection_config
         if detection.method == "jump":
             # The map's walls are not people: their hits never reach the clusterer.
-            found = detect_scans(np.concatenate([scan[0] for scan in pending]),
-                                 np.concatenate([scan[1] for scan in pending]),
-                                 np.arange(len(pending)).repeat([len(scan[0]) for scan in pending]),
-                                 np.array([scan[2] for scan in pending]), self.lidar_config.n_beams, detection,
-                                 self._obstacles)
+            found = detect_scans(beams, points, scans, origins, n, detection, self._obstacles)
         else:
-            found = [detect(drop_map_hits(points, self._obstacles, detection.map_filter_distance, origin,
+            bounds = np.cumsum([0, *counts]).tolist()
+            found = [detect(drop_map_hits(points[a:b], self._obstacles, detection.map_filter_distance, origin,
                                           detection.map_filter_per_metre), origin, detection)
-                     for _, points, origin, _, _ in pending]
-        for (_, _, _, _, sample), detections in zip(pending, found):
+                     for a, b, origin in zip(bounds[:-1], bounds[1:], origins)]
+        for (*_, sample), detections in zip(pending, found):
             tracks = self.tracker.step(detections.centres)
             if sample is not None:
                 self._record(*sample, tracks)
-        _, points, origin, heading, _ = pending[-1]
-        self._last_scan = (origin, heading, points)
+        self._last_scan = (origins[-1], pending[-1][3], points[len(points) - counts[-1]:])
 
     def _record(self, moment: Moment, error: np.ndarray, tracks: Tracks) -> None:
         """The sample of ``moment`` as perceived: pose estimate and tracks in slots."""

@@ -27,6 +27,7 @@ overhead, which a per-track loop would multiply by K.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -36,9 +37,11 @@ from mjcrowd.validation import at_least, positive, require
 CHI2_2DOF_99 = 9.2103
 
 
+@functools.cache
 def _assignment():
     """``scipy.optimize.linear_sum_assignment``, imported on first use: scipy
-    costs ~0.3 s to import, and ``mjcrowd.config`` imports this package."""
+    costs ~0.3 s to import, and ``mjcrowd.config`` imports this package
+    (cached: the import statement itself costs a microsecond a scan)."""
     from scipy.optimize import linear_sum_assignment
 
     return linear_sum_assignment
