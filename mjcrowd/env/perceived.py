@@ -45,8 +45,17 @@ reproducible and independent of the policy's stream. ``info`` gets the
 episode's running tracking totals (``TrackingMetrics.totals``: additive over
 episodes), scored at the end of every control step against the truth.
 
+Cost (issue 26): a scan is cast, and its noise drawn, at its own time (in
+the MuJoCo world inside the step, from the frame hook); steps 3-4 wait until
+the control step ends (``_flush``), so a step's 5 scans are placed and
+detected in one batch (``detect_scans``: numpy's per-call cost, not its
+arithmetic, is what a scan costs), then tracked one by one. Same floats as
+one scan at a time (tests/test_perception_fast.py, the episode fingerprints).
+
 ``Sensing.seen()`` is what the robot perceived at its latest scan (hits,
-tracks, slots; ``SeenView``), for drawing (``mjcrowd.viz.render``).
+tracks, slots; ``SeenView``), for drawing (``mjcrowd.viz.render``); called
+inside a step (a video's frame hook) it first detects and tracks the scans
+taken so far.
 """
 
 from __future__ import annotations
