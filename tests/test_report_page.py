@@ -73,6 +73,22 @@ def test_page_holds_every_section_with_its_rows(run_dir):
     assert set(cases[0]["cases"][0]["media"]) == {VIDEO, FIGURE} and cases[1]["cases"][0]["media"] == []
 
 
+def test_headline_plot_has_a_line_per_policy_with_its_intervals():
+    from mjcrowd.evaluation.report.ladder_plots import headline_figures
+
+    cells = {("A", 5, "holonomic"): (0.9, 100), ("A", 5, "mujoco"): (0.5, 100), ("A", 5, "real"): (0.4, 20),
+             ("B", 5, "mujoco"): (0.7, 100), ("B", 5, "holonomic"): (1.0, 100), ("A", 10, "holonomic"): (0.8, 50)}
+    figures = headline_figures(cells, ["holonomic", "mujoco", "real"])
+    assert len(figures) == 1 and "5 humans" in figures[0][0]  # 10 humans has one rung only: nothing to plot
+    a, b = figures[0][1].data
+    assert (a.name, list(a.x), list(a.y)) == ("A", ["holonomic", "mujoco", "real"], [0.9, 0.5, 0.4])
+    assert (b.name, list(b.x), list(b.y)) == ("B", ["holonomic", "mujoco"], [1.0, 0.7])  # the rung order, not the cells'
+    # Wilson bounds: wider on 20 cases than on 100, and never past 1 (B at 1.0 has no upper arm).
+    assert a.error_y.array[2] + a.error_y.arrayminus[2] > a.error_y.array[1] + a.error_y.arrayminus[1]
+    assert b.error_y.array[0] == 0.0 and b.error_y.arrayminus[0] > 0
+    assert "of 20 cases" in a.hovertext[2]
+
+
 def test_empty_directory_is_refused_with_what_to_run(tmp_path, capsys):
     assert main(["report", "--dir", str(tmp_path), "--html"]) == 2
     assert "no gap.json or ladder.json" in capsys.readouterr().err
@@ -151,8 +167,9 @@ def _rows(driver, table_id: str) -> list[str]:
 def test_page_in_a_real_browser(run_dir, browser, tmp_path):
     browser.get((run_dir / PAGE_FILE).as_uri())
     assert _wait(browser, "return document.readyState === 'complete'")
-    # Plotly drew the ladder (its JS came from assets/, offline).
+    # Plotly drew the ladder and the headline's plot (its JS came from assets/, offline).
     assert _wait(browser, "return document.querySelectorAll('#ladder .main-svg').length > 0")
+    assert _wait(browser, "return document.querySelectorAll('#headline .main-svg').length > 0")
     assert _rows(browser, "table-headline") == ["ORCA", "straight to goal"]
     assert _rows(browser, "table-gap") == ["ORCA", "straight to goal"]
     assert _rows(browser, "table-paper-1")[:4] == ["ORCA", "ORCA", "straight to goal", "straight to goal"]

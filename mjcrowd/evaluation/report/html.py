@@ -22,10 +22,10 @@ from mjcrowd.evaluation.report.comparisons import HEADERS as COMPARISON_HEADERS
 from mjcrowd.evaluation.report.comparisons import check_baseline, comparison_rows
 from mjcrowd.evaluation.report.document import GAP_FIGURE_FILE
 from mjcrowd.evaluation.report.gap import GAP_HEADERS, GAP_NOTE, gap_rows
-from mjcrowd.evaluation.report.headline import headline_table
+from mjcrowd.evaluation.report.headline import RUNG_ORDER, headline_cells, headline_table
 from mjcrowd.evaluation.report.labels import DISPLAY_NAMES
 from mjcrowd.evaluation.report.ladder import rung_table, success_per_rung
-from mjcrowd.evaluation.report.ladder_plots import ladder_figures
+from mjcrowd.evaluation.report.ladder_plots import headline_figures, ladder_figures
 from mjcrowd.evaluation.report.media import Media, find_media
 from mjcrowd.evaluation.report.paper import paper_table_list
 from mjcrowd.evaluation.report.scenarios import scenario_table
@@ -70,6 +70,13 @@ def _media_by_policy(media: list[Media]) -> list[tuple[str, list[Media]]]:
                   key=lambda group: (group[0] == UNNAMED, group[0]))
 
 
+def _plots(figures: list[tuple[str, object]], prefix: str) -> list[tuple[str, str]]:
+    """[(title, the figure's HTML div)]; Plotly's script is loaded once by the page."""
+    return [(title, fig.to_html(full_html=False, include_plotlyjs=False, div_id=f"{prefix}-{i}",
+                                config={"displaylogo": False, "responsive": True}))
+            for i, (title, fig) in enumerate(figures)]
+
+
 def _environment():
     import jinja2
 
@@ -95,9 +102,8 @@ def page_context(directory: Path, baseline: str | None, skipped: list[Skipped]) 
     gap = Table("One row per policy and crowd size", GAP_HEADERS, gap_rows(runs), GAP_NOTE) if runs else None
     sections = {
         "headline": headline_table(runs, evals, ladders),
-        "ladder_plots": [(title, fig.to_html(full_html=False, include_plotlyjs=False, div_id=f"ladder-plot-{i}",
-                                             config={"displaylogo": False, "responsive": True}))
-                         for i, (title, fig) in enumerate(ladder_figures(ladders))],
+        "headline_plots": _plots(headline_figures(headline_cells(runs, evals, ladders), RUNG_ORDER), "headline-plot"),
+        "ladder_plots": _plots(ladder_figures(ladders), "ladder-plot"),
         "ladder_tables": success_per_rung(ladders),
         "rung_tables": [rung_table(run) for run in ladders],
         "paper": paper_table_list(runs),
@@ -127,6 +133,6 @@ def write_page(directory: str | Path, baseline: str | None = None) -> WrittenPag
     directory = Path(directory)
     skipped: list[Skipped] = []
     context = page_context(directory, baseline, skipped)
-    context["plotly_src"] = _copy_plotly(directory) if context["ladder_plots"] else None
+    context["plotly_src"] = _copy_plotly(directory) if context["ladder_plots"] or context["headline_plots"] else None
     html = _environment().get_template("page.html.j2").render(context)
     return WrittenPage(atomic_write_text(directory / PAGE_FILE, html), skipped, context["warnings"])
