@@ -34,13 +34,21 @@ def closest_approach(rel_start: np.ndarray, rel_end: np.ndarray) -> np.ndarray:
     straight-line motion, this is the closest centre distance during the step
     (CrowdNav's ``point_to_segment_dist``).
     """
-    # Column arithmetic: for a handful of agents numpy's per-call overhead,
-    # not the arithmetic, is the cost, so keep the number of calls small.
-    sx, sy = rel_start[:, 0], rel_start[:, 1]
+    # For a handful of agents numpy's per-call overhead, not the arithmetic,
+    # is the cost: (N, 2) products summed by column, in place where possible,
+    # keep the calls few (the same floating-point operations as per column).
     d = rel_end - rel_start
-    dx, dy = d[:, 0], d[:, 1]
-    length_sq = dx * dx + dy * dy
+    squares = d * d
+    length_sq = squares[:, 0] + squares[:, 1]
+    products = rel_start * d
+    u = products[:, 0] + products[:, 1]
+    np.negative(u, out=u)
     # A zero-length segment gives u = 0 (the start point) via the clip.
-    u = -(sx * dx + sy * dy) / np.maximum(length_sq, 1e-300)
-    np.clip(u, 0.0, 1.0, out=u)
-    return np.hypot(sx + u * dx, sy + u * dy)
+    np.divide(u, np.maximum(length_sq, 1e-300), out=u)
+    # Clipped to [0, 1] by two ufuncs (np.clip's wrapper costs more than both;
+    # they differ from it only in the sign of a zero, which the hypot drops).
+    np.maximum(u, 0.0, out=u)
+    np.minimum(u, 1.0, out=u)
+    closest = u[:, None] * d
+    closest += rel_start
+    return np.hypot(closest[:, 0], closest[:, 1])

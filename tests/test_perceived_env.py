@@ -9,7 +9,8 @@ from gymnasium.utils.env_checker import check_env
 
 from mjcrowd.config import DEFAULT_OBSERVATION_DELAY, EnvConfig
 from mjcrowd.env import CrowdNavEnv
-from mjcrowd.env.observation import EMPTY, EMPTY_SLOT_POSITION, POS_X, POS_Y, PREV_X, PREV_Y, VEL_X, ViewTimeline
+from mjcrowd.env.observation import (EMPTY, EMPTY_SLOT_POSITION, POS_X, POS_Y, PREV_X, PREV_Y, VEL_X, RollingHistory,
+                                     ViewTimeline)
 from mjcrowd.env.perceived import assign_slots
 from mjcrowd.perception import LidarConfig, TrackerConfig
 from mjcrowd.perception.config import PerceptionConfig
@@ -167,6 +168,37 @@ def test_a_slot_history_never_mixes_two_tracks():
     human = timeline.vectors()[0][1]
     np.testing.assert_allclose(human[-1, [PREV_X, POS_X, VEL_X]], [2.0, 3.0, 1.0])
     np.testing.assert_allclose(human[0, [PREV_X, POS_X]], [1.75, 2.0])
+
+
+@pytest.mark.parametrize("history_len", [1, 2, 3, 5])
+def test_the_rolling_history_is_the_ground_truth_timeline_bit_for_bit(history_len):
+    # The protocol's fast path (ground truth, one sample per step, no delay)
+    # against the general timeline, from the first sample (history at rest) on.
+    n, rng = 4, np.random.default_rng(history_len)
+    radii = np.concatenate([[0.3], np.full(n, 0.3)])
+    general = ViewTimeline(n, history_len, samples_per_step=1, delay_samples=0, dt=0.25, radii=radii,
+                           fixed_identities=True)
+    rolling = RollingHistory(n, history_len, radii)
+    for episode in range(2):
+        general.reset()
+        rolling.reset()
+        for _ in range(history_len + 3):
+            sample = (rng.normal(size=2), rng.normal(size=2), float(rng.uniform(-4, 4)), rng.normal(size=(n, 2)),
+                      rng.normal(size=(n, 2)), np.arange(n))
+            general.record(*sample)
+            rolling.record(*sample)
+            (want, want_mask, want_heading), (got, got_mask, got_heading) = general.vectors(), rolling.vectors()
+            assert got.tobytes() == want.tobytes() and got.shape == want.shape
+            np.testing.assert_array_equal(got_mask, want_mask)
+            assert got_heading == want_heading
+    got[:] = 0.0  # fresh arrays: a caller's edits do not reach the history
+    assert rolling.vectors()[0].tobytes() == want.tobytes()
+
+
+def test_the_protocol_observation_takes_the_rolling_history_and_the_others_the_timeline():
+    assert isinstance(CrowdNavEnv()._sensing.timeline, RollingHistory)
+    assert isinstance(CrowdNavEnv(observation_delay=0.25)._sensing.timeline, ViewTimeline)
+    assert isinstance(CrowdNavEnv(perception=PERCEPTION)._sensing.timeline, ViewTimeline)
 
 
 @pytest.mark.parametrize(

@@ -183,6 +183,9 @@ class CrowdNavEnv(gym.Env):
         if has_tick_hook(self.crowd):
             self._hook_crowd_ticks()
         self._collision_source = config.effective_collision_source
+        # Read once: config properties recompute on every access.
+        self._max_steps = config.max_steps
+        self._max_step_length = config.max_step_length
         self._sensing = Sensing(config, self.world)
         self._count_human_overlaps = events.HumanOverlapCounter(n)
         self._goal = np.zeros(2)
@@ -240,9 +243,10 @@ class CrowdNavEnv(gym.Env):
         if not self._reset_done:
             raise RuntimeError("call reset() before step()")
         displacement = self._clip_action(action)
-        before = self.world.state
-        report = self.world.step(before.robot_position + displacement, self._human_velocities(before))
-        after = self.world.state
+        world = self.world
+        before = world.state
+        report = world.step(before.robot_position + displacement, self._human_velocities(before))
+        after = world.state
         self._routes.advance(after.human_positions)
         self._human_goals = self._routes.targets
         self._steps += 1
@@ -254,7 +258,7 @@ class CrowdNavEnv(gym.Env):
         progress = distance(before.robot_position, self._goal) - distance(after.robot_position, self._goal)
         terms = reward_terms(config, step.collided, step.succeeded, gap, progress)
         terminated = step.terminated
-        truncated = not terminated and self._steps >= config.max_steps
+        truncated = not terminated and self._steps >= self._max_steps
         if terminated or truncated:
             self._reset_done = False
         info = self._info(after, step, terms, events.event_name(step, truncated))
@@ -292,10 +296,11 @@ class CrowdNavEnv(gym.Env):
         displacement = np.asarray(action, dtype=float).reshape(-1)
         if displacement.shape != (2,):
             raise ValueError(f"action must be a displacement (dx, dy), got shape {np.shape(action)}")
-        if not np.isfinite(displacement).all():
-            raise ValueError(f"action must be finite, got {displacement.tolist()}")
-        length = math.hypot(displacement[0], displacement[1])
-        bound = self.config.max_step_length
+        dx, dy = displacement.tolist()  # two Python floats: cheaper than numpy's checks on a 2-vector
+        if not (math.isfinite(dx) and math.isfinite(dy)):
+            raise ValueError(f"action must be finite, got {[dx, dy]}")
+        length = math.hypot(dx, dy)
+        bound = self._max_step_length
         if length > bound:
             displacement = displacement * (bound / length)
         return displacement

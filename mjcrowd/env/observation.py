@@ -16,6 +16,11 @@ less than Δt before, P_{t-1} is its position back-extrapolated by its
 velocity. With ground truth the identities never change and this is the
 paper's rolling history, bit for bit.
 
+``RollingHistory`` is that rolling history itself, for ground truth sampled
+once per control step without delay (the protocol's default): the same
+vectors, bit for bit, as one array each sample shifts, so that such a step
+pays for no identities, gathers or delay (``tests/test_perceived_env.py``).
+
 Empty slots (``humans_mask`` False) hold a human at rest at
 ``EMPTY_SLOT_POSITION``, 500 m beyond any arena and inside the observation
 bound: a policy that ignores the mask sees a far, still human.
@@ -141,3 +146,49 @@ class ViewTimeline:
             positions[c, stale] = positions[c + 1, stale]
             previous[c, stale] = previous[c + 1, stale]
             velocities[c, stale] = velocities[c + 1, stale]
+
+
+class RollingHistory:
+    """``ViewTimeline``'s vectors for ground truth, one sample per control step
+    and no delay: a (1+N, H, 7) array that each sample shifts by one column.
+
+    The same interface (``reset``, ``record``, ``vectors``, ``count``); every
+    slot always holds its human, so ``record``'s identities are not read.
+    """
+
+    def __init__(self, n_humans: int, history_len: int, radii: np.ndarray) -> None:
+        self.n_agents = n_humans + 1
+        self.history_len = history_len
+        self._data = np.zeros((self.n_agents, history_len, VECTOR_SIZE))
+        self._data[:, :, RADIUS] = np.asarray(radii, dtype=float)[:, None]
+        self._mask = np.ones(n_humans, dtype=bool)
+        self._heading = 0.0
+        self.count = 0  # samples since reset
+
+    def reset(self) -> None:
+        self.count = 0
+
+    def record(self, robot_position, robot_velocity, robot_heading: float, human_positions, human_velocities,
+               human_ids=None) -> None:
+        """One sample (``ViewTimeline.record``'s arguments; ``human_ids`` unused)."""
+        data = self._data
+        newest = data[:, -1]
+        if self.count:
+            data[:, :-1] = data[:, 1:]
+            newest[:, PREV_X:PREV_Y + 1] = newest[:, POS_X:POS_Y + 1]
+        newest[0, VEL_X:VEL_Y + 1] = robot_velocity
+        newest[1:, VEL_X:VEL_Y + 1] = human_velocities
+        newest[0, POS_X:POS_Y + 1] = robot_position
+        newest[1:, POS_X:POS_Y + 1] = human_positions
+        if not self.count:  # every time before the start is this sample at rest
+            newest[:, PREV_X:PREV_Y + 1] = newest[:, POS_X:POS_Y + 1]
+            data[:, :-1] = newest[:, None]
+            data[:, :-1, VEL_X:VEL_Y + 1] = 0.0
+        self._heading = float(robot_heading)
+        self.count += 1
+
+    def vectors(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """As ``ViewTimeline.vectors``: fresh arrays, every slot filled."""
+        if self.count == 0:
+            raise RuntimeError("RollingHistory.vectors before any sample")
+        return self._data.copy(), self._mask.copy(), self._heading

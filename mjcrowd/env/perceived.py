@@ -57,7 +57,7 @@ import math
 import numpy as np
 
 from mjcrowd.config import EnvConfig
-from mjcrowd.env.observation import EMPTY, ViewTimeline
+from mjcrowd.env.observation import EMPTY, RollingHistory, ViewTimeline
 from mjcrowd.geometry import wrap_angle
 from mjcrowd.perception.config import PoseErrorConfig, whole_periods
 from mjcrowd.perception.detection import detect, drop_map_hits
@@ -192,8 +192,14 @@ class Sensing:
         self.sample_period = dt / self.samples_per_step
         n = config.n_humans
         radii = np.concatenate([[config.robot_body_radius], np.full(n, config.human.radius)])
-        self.timeline = ViewTimeline(n, config.history_len, self.samples_per_step, delay, dt, radii,
-                                     fixed_identities=perception is None)
+        # Ground truth once per control step without delay (the protocol):
+        # the plain rolling history, and the step's state recorded as it is.
+        self._truth_per_step = perception is None and self.samples_per_step == 1 and delay == 0
+        if self._truth_per_step:
+            self.timeline = RollingHistory(n, config.history_len, radii)
+        else:
+            self.timeline = ViewTimeline(n, config.history_len, self.samples_per_step, delay, dt, radii,
+                                         fixed_identities=perception is None)
         self._truth_ids = np.arange(n)
         self._hooked = fine and hasattr(world, "add_frame_hook")
         self._hook = None  # the world's handle, while hooked
@@ -252,7 +258,10 @@ class Sensing:
 
     def stepped(self, before, after) -> None:
         self._due += self.samples_per_step
-        if not self._hooked:
+        if self._truth_per_step:
+            self.timeline.record(after.robot_position, after.robot_velocity, after.robot_heading,
+                                 after.human_positions, after.human_velocities, self._truth_ids)
+        elif not self._hooked:
             if self.samples_per_step == 1:
                 self._sample(_moment(after))
             else:

@@ -57,6 +57,7 @@ class RvoSolver:
                 (0.0, 0.0),
             )
         self.n_agents = len(radii)
+        self._setters = (self._sim.set_agent_position, self._sim.set_agent_velocity, self._sim.set_agent_pref_velocity)
 
     def solve(self, positions, velocities, pref_velocities, n_out: int) -> list[tuple[float, float]]:
         """New velocities of the first ``n_out`` agents; inputs are (x, y) sequences."""
@@ -67,6 +68,35 @@ class RvoSolver:
             sim.set_agent_pref_velocity(i, u)
         sim.do_step()
         return [sim.get_agent_velocity(i).to_tuple() for i in range(n_out)]
+
+    def crowd_velocities(self, positions: list, velocities: list, targets: list, speed_scale: list | None,
+                         robot: tuple | None) -> np.ndarray:
+        """The humans' new velocities (N, 2) from their (x, y) lists towards
+        their targets, slowed by ``speed_scale`` where given, with ``robot``
+        ((x, y), (vx, vy)) as the last, goal-less agent when it is visible.
+
+        ``solve`` for a crowd, in one pass: RVO2's per-agent setters are the
+        cost of a step, so nothing else is built per agent (tuples, which
+        pybind11 converts faster than lists)."""
+        set_position, set_velocity, set_pref = self._setters
+        for i, ((px, py), (vx, vy), target) in enumerate(zip(positions, velocities, targets)):
+            position = (px, py)
+            set_position(i, position)
+            set_velocity(i, (vx, vy))
+            u, v = preferred_velocity(position, target)
+            if speed_scale is not None:  # slower walkers (a family's flow speed)
+                k = speed_scale[i]
+                u, v = u * k, v * k
+            set_pref(i, (u, v))
+        if robot is not None:
+            i = len(positions)
+            set_position(i, robot[0])
+            set_velocity(i, robot[1])
+            set_pref(i, (0.0, 0.0))
+        sim = self._sim
+        sim.do_step()
+        get = sim.get_agent_velocity
+        return np.array([get(i).to_tuple() for i in range(len(positions))])
 
 
 class OrcaCrowd(Crowd):
@@ -123,16 +153,9 @@ class OrcaCrowd(Crowd):
         self._speed_scale = None if scale is None else np.asarray(scale, dtype=float).tolist()
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
-        positions = human_pos.tolist()
-        velocities = human_vel.tolist()
-        prefs = [preferred_velocity(p, g) for p, g in zip(positions, human_goals.tolist())]
-        if self._speed_scale is not None:  # slower walkers (a family's flow speed)
-            prefs = [(u * k, v * k) for (u, v), k in zip(prefs, self._speed_scale)]
-        if self.robot_visible:
-            positions.append(robot_pos.tolist())
-            velocities.append(robot_vel.tolist())
-            prefs.append((0.0, 0.0))
-        return np.array(self._solver.solve(positions, velocities, prefs, self.n_humans))
+        robot = (tuple(robot_pos.tolist()), tuple(robot_vel.tolist())) if self.robot_visible else None
+        return self._solver.crowd_velocities(human_pos.tolist(), human_vel.tolist(), human_goals.tolist(),
+                                             self._speed_scale, robot)
 
 
 def crowdnav_orca_velocity(

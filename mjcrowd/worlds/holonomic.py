@@ -30,6 +30,7 @@ class HolonomicWorld(World):
     def reset(self, scenario: Scenario) -> WorldState:
         n = scenario.n_humans
         self._obstacles = scenario.obstacle_map
+        self._has_obstacles = len(scenario.obstacle_map) > 0
         self._human_radii = np.full(n, self._human_radius)
         self._state = WorldState(
             time=0.0,
@@ -47,30 +48,35 @@ class HolonomicWorld(World):
         s = self._state
         if s is None:
             raise RuntimeError("HolonomicWorld.step called before reset")
-        robot_velocity = (next_point - s.robot_position) / self.dt
-        human_positions = s.human_positions + human_velocities * self.dt
+        dt = self.dt
+        next_point = np.asarray(next_point, dtype=float)
+        human_velocities = np.asarray(human_velocities, dtype=float)
+        robot_velocity = (next_point - s.robot_position) / dt
+        human_positions = s.human_positions + human_velocities * dt
         centre = closest_approach(
             s.human_positions - s.robot_position, human_positions - next_point
         )
         vx, vy = robot_velocity.tolist()
         heading = math.atan2(vy, vx) if (vx or vy) else s.robot_heading
         self._state = WorldState(
-            time=s.time + self.dt,
-            robot_position=np.asarray(next_point, dtype=float),
+            time=s.time + dt,
+            robot_position=next_point,
             robot_velocity=robot_velocity,
             robot_heading=heading,
             robot_radius=s.robot_radius,
             human_positions=human_positions,
-            human_velocities=np.asarray(human_velocities, dtype=float),
+            human_velocities=human_velocities,
             human_radii=s.human_radii,
         )
         obstacle_gap = (self._obstacles.swept_clearance(s.robot_position, next_point) - s.robot_radius
-                        if len(self._obstacles) else math.inf)
+                        if self._has_obstacles else math.inf)
         if self._shape is not None:
             return StepReport(min_gap=holonomic_step_gaps(
-                self._shape, s.robot_position, np.asarray(next_point, dtype=float), heading, s.human_positions,
+                self._shape, s.robot_position, next_point, heading, s.human_positions,
                 human_positions, s.human_radii), obstacle_gap=obstacle_gap)
-        return StepReport(min_gap=centre - s.robot_radius - s.human_radii, obstacle_gap=obstacle_gap)
+        centre -= s.robot_radius
+        centre -= s.human_radii
+        return StepReport(min_gap=centre, obstacle_gap=obstacle_gap)
 
     @property
     def state(self) -> WorldState:
