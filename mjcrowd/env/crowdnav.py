@@ -228,6 +228,7 @@ class CrowdNavEnv(gym.Env):
         self._goal = scenario.robot_goal.copy()
         self.crowd.reset(scenario, crowd_rng(scenario.seed))
         self._sensing.begin(scenario.seed, scenario.obstacle_map)
+        self._count_human_overlaps.reset()
         state = self.world.reset(scenario)
         self._sensing.started(state)
         self._steps = 0

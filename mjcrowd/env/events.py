@@ -93,9 +93,16 @@ class HumanOverlapCounter:
 
     def __init__(self, n_humans: int) -> None:
         self._i, self._j = np.triu_indices(n_humans, k=1)
+        self._radii = self._reach = None
+
+    def reset(self) -> None:
+        """A new episode: the radii are read again (a world may change them in place between episodes)."""
+        self._radii = self._reach = None
 
     def __call__(self, state: WorldState) -> int:
         i, j = self._i, self._j
+        radii = state.human_radii
+        if radii is not self._radii:  # one radii array per episode in every world: each pair's reach once
+            self._radii, self._reach = radii, radii[i] + radii[j]
         d = state.human_positions[i] - state.human_positions[j]
-        reach = state.human_radii[i] + state.human_radii[j]
-        return int(np.count_nonzero(np.hypot(d[:, 0], d[:, 1]) < reach))
+        return int(np.count_nonzero(np.hypot(d[:, 0], d[:, 1]) < self._reach))
