@@ -12,7 +12,7 @@ buffers. (The CrowdNav figures once hard-coded here did not reproduce on
 another machine, so they are gone.)
 
     python benchmarks/env_throughput.py [--seconds 5]
-    python benchmarks/env_throughput.py --against e0ff9c8 --rounds 3 --seconds 3
+    python benchmarks/env_throughput.py --against e0ff9c8 --rounds 3 --seconds 3 [--clock cpu]
 """
 
 from __future__ import annotations
@@ -31,58 +31,78 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def measure(n_humans: int, seconds: float) -> tuple[float, float, int]:
+# What --clock times: wall time, or this process's CPU time (steadier on a
+# machine shared with other jobs, which wall time counts while they run).
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def measure(n_humans: int, seconds: float, clock_name: str = "wall") -> tuple[float, float, int]:
     from mjcrowd.env import CrowdNavEnv
     from mjcrowd.policies import make_policy
 
+    clock = CLOCKS[clock_name]
     env = CrowdNavEnv(n_humans=n_humans)
     policy = make_policy("straight")
     steps = episodes = 0
     step_time = 0.0
-    start = time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    start = clock()
+    while clock() - start < seconds:
         obs, _ = env.reset(seed=2000 + episodes)
         episodes += 1
         while True:
             action = policy.act(obs)
-            t0 = time.perf_counter()
+            t0 = clock()
             obs, _, terminated, truncated, _ = env.step(action)
-            step_time += time.perf_counter() - t0
+            step_time += clock() - t0
             steps += 1
             if terminated or truncated:
                 break
-    total = time.perf_counter() - start
+    total = clock() - start
     return steps / step_time, steps / total, steps
 
 
-def _measure_in(code_root: Path, n_humans: int, seconds: float) -> tuple[float, float, int]:
+def _measure_in(code_root: Path, n_humans: int, seconds: float, clock_name: str) -> tuple[float, float, int]:
     """``measure`` in a fresh process whose ``mjcrowd`` is the one under ``code_root``."""
-    script = (f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); "
-              f"from env_throughput import measure; print(json.dumps(measure({n_humans}, {seconds})))")
+    script = (f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); from env_throughput import "
+              f"measure; print(json.dumps(measure({n_humans}, {seconds}, {clock_name!r})))")
     env = {**os.environ, "PYTHONPATH": str(code_root)}
     done = subprocess.run([sys.executable, "-c", script], cwd=code_root, env=env, capture_output=True, text=True,
                           check=True)
     return tuple(json.loads(done.stdout.strip().splitlines()[-1]))
 
 
-def compare(rev: str, rounds: int, seconds: float) -> None:
+def _describe(rev: str) -> str:
+    """``rev`` as a short commit and subject (and, for this checkout, whether it has uncommitted changes)."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True).stdout.strip()
+
+    text = git("log", "-1", "--format=%h %s", rev)[:72]
+    if rev == "HEAD" and git("status", "--porcelain", "--untracked-files=no"):
+        text += " + uncommitted changes"
+    return text
+
+
+def compare(rev: str, rounds: int, seconds: float, clock_name: str) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         other = Path(tmp) / "other"
         subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(other), rev], check=True,
                        capture_output=True)
         try:
-            print(f"this checkout vs {rev} (a git worktree), {rounds} interleaved rounds of {seconds:g} s, medians")
-            print(f"{'humans':>6}  {'here step/s':>11}  {rev + ' step/s':>14}  {'ratio':>6}  "
-                  f"{'here loop/s':>11}  {rev + ' loop/s':>14}  {'ratio':>6}")
+            print(f"here:  this checkout, {_describe('HEAD')}")
+            print(f"there: {rev} through a git worktree, {_describe(rev)}")
+            print(f"{rounds} interleaved rounds of {seconds:g} s ({clock_name} clock) per crowd size, medians; "
+                  f"ratio = here / there (> 1: this checkout is faster)")
+            print(f"{'humans':>6}  {'here step/s':>11}  {'there step/s':>12}  {'ratio':>6}  "
+                  f"{'here loop/s':>11}  {'there loop/s':>12}  {'ratio':>6}")
             for n in (5, 10):
                 here, there = [], []
                 for _ in range(rounds):
-                    here.append(_measure_in(REPO, n, seconds))
-                    there.append(_measure_in(other, n, seconds))
+                    here.append(_measure_in(REPO, n, seconds, clock_name))
+                    there.append(_measure_in(other, n, seconds, clock_name))
                 h_step, t_step = (statistics.median(r[0] for r in rs) for rs in (here, there))
                 h_loop, t_loop = (statistics.median(r[1] for r in rs) for rs in (here, there))
-                print(f"{n:>6}  {h_step:>11.0f}  {t_step:>14.0f}  {h_step / t_step:>5.2f}x  "
-                      f"{h_loop:>11.0f}  {t_loop:>14.0f}  {h_loop / t_loop:>5.2f}x")
+                print(f"{n:>6}  {h_step:>11.0f}  {t_step:>12.0f}  {h_step / t_step:>5.2f}x  "
+                      f"{h_loop:>11.0f}  {t_loop:>12.0f}  {h_loop / t_loop:>5.2f}x")
         finally:
             subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(other)], capture_output=True)
 
@@ -104,15 +124,17 @@ def main() -> None:
     parser.add_argument("--against", default=None, metavar="REV",
                         help="also measure commit REV through a git worktree, interleaved, and print the ratios")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds with --against")
+    parser.add_argument("--clock", choices=tuple(CLOCKS), default="wall",
+                        help="time with the wall clock or this process's CPU time (steadier on a loaded machine)")
     args = parser.parse_args()
     print(f"machine: {platform.machine()} ({cpu_name()}, {os.cpu_count()} cores), "
           f"python {platform.python_version()}, single process, {time.strftime('%Y-%m-%d')}")
     if args.against:
-        compare(args.against, args.rounds, args.seconds)
+        compare(args.against, args.rounds, args.seconds, args.clock)
         return
     print(f"{'humans':>6}  {'env.step/s':>10}  {'loop steps/s':>12}  {'steps':>7}")
     for n in (5, 10):
-        step_rate, loop_rate, steps = measure(n, args.seconds)
+        step_rate, loop_rate, steps = measure(n, args.seconds, args.clock)
         print(f"{n:>6}  {step_rate:>10.0f}  {loop_rate:>12.0f}  {steps:>7}")
 
 

@@ -216,8 +216,11 @@ class MujocoWorld(World):
         qpos_log[0] = qpos
         qvel_log[0] = qvel
         contact_log[0] = contacts
-        obstacle_contact, obstacle_log = scene.obstacle_contact, self._obstacle_contact_log
-        obstacle_log[0] = obstacle_contact[0]
+        # Without obstacle slots there is no sensor to log (its log stays 0).
+        obstacle_contact = scene.obstacle_contact if scene.obstacle_slots else None
+        obstacle_log = self._obstacle_contact_log
+        if obstacle_contact is not None:
+            obstacle_log[0] = obstacle_contact[0]
         robot_qpos, robot_qvel, wheel_ctrl = scene.robot_qpos, scene.robot_qvel, scene.wheel_ctrl
         wheel_speeds = self.controller.actuator_targets
         human_tick, human_ctrl = self.human_tick, scene.human_ctrl
@@ -264,7 +267,8 @@ class MujocoWorld(World):
             qpos_log[tick] = qpos
             qvel_log[tick] = qvel
             contact_log[tick] = contacts
-            obstacle_log[tick] = obstacle_contact[0]
+            if obstacle_contact is not None:
+                obstacle_log[tick] = obstacle_contact[0]
             if hooks:
                 now = ticks_before + tick
                 for hook in hooks:
