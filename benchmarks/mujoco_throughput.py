@@ -8,7 +8,7 @@ For 5 and 10 ORCA humans and the straight-to-goal robot (world="mujoco"):
   on the same model, measured in the same run and from the same states:
   before every env step the physics state is copied to a second MjData, and
   after it that copy is advanced 125 physics steps with the same controls,
-  so both see the same contacts and the same machine load (target <= 1.3);
+  so both see the same contacts and the same machine load (target <= 1.25);
 - unless --skip-eval: wall time of a 500-case ORCA evaluation (5 humans,
   safety space 0, test seeds 1000-1499) on 2 worker processes (target <= 2
   min), and its success/collision/timeout rates.
@@ -30,7 +30,7 @@ import mujoco
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.policies import make_policy
 
-TARGET_OVERHEAD = 1.3
+TARGET_OVERHEAD = 1.25  # issue 26, on both kinds of CPU
 TARGET_EVAL_S = 120.0
 
 
