@@ -9,7 +9,7 @@ from mjcrowd.config import EnvConfig, SocialForceConfig
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
 from mjcrowd.humans.orca import preferred_velocity
-from mjcrowd.humans.social_force import SocialForceCrowd, interaction_force, wall_force
+from mjcrowd.humans.social_force import SocialForceCrowd, interaction_force, keep_out_of_walls, wall_force
 from mjcrowd.scenarios import Scenario
 
 A, LAMBDA, GAMMA, N, N_PRIME = 5.1, 2.0, 0.35, 2.0, 3.0  # PySocialForce's defaults
@@ -96,6 +96,43 @@ def test_wall_force_by_hand():
     assert not wall_force(np.array([[0.0, 0.5]]), 0.3, np.zeros((0, 4)), config).any()
 
 
+def test_wall_force_from_a_thick_wall_and_a_pillar_by_hand():
+    config = SocialForceConfig()
+    # A 0.1 m thick wall (capsule radius 0.05) along y = 0; a human 0.6 m above its
+    # axis has a 0.25 m gap: 10 exp(-0.25 / 0.2), straight up.
+    wall = np.array([[-1.0, 0.0, 1.0, 0.0, 0.05]])
+    np.testing.assert_allclose(wall_force(np.array([[0.3, 0.6]]), 0.3, wall, config),
+                               [[0.0, 10 * math.exp(-1.25)]], atol=1e-12)
+    # A pillar of radius 0.2 at (1, 1), a human at (1, 2): gap 1 - 0.2 - 0.3 = 0.5, along +y;
+    # the same human at (1.6, 1.8): from the centre, along (0.6, 0.8), gap 0.5 too.
+    pillar = np.array([[1.0, 1.0, 1.0, 1.0, 0.2]])
+    got = wall_force(np.array([[1.0, 2.0], [1.6, 1.8]]), 0.3, pillar, config)
+    np.testing.assert_allclose(got, 10 * math.exp(-2.5) * np.array([[0.0, 1.0], [0.6, 0.8]]), atol=1e-12)
+    # Inside the wall's body the gap counts as 0: the full strength.
+    np.testing.assert_allclose(wall_force(np.array([[0.0, 0.2]]), 0.3, wall, config), [[0.0, 10.0]], atol=1e-12)
+
+
+def test_keep_out_of_walls_removes_only_the_push_into_a_wall():
+    wall = np.array([[-1.0, 0.0, 1.0, 0.0, 0.05]])
+    at = np.array([[0.0, 0.45], [0.0, 3.0]])
+    # The first would end 0.2 m from the axis (inside the disc-plus-wall 0.35): it keeps
+    # its +x part only; the second is far and keeps all of it.
+    v = keep_out_of_walls(at, np.array([[1.0, -1.0], [1.0, -1.0]]), 0.25, 0.3, wall)
+    np.testing.assert_allclose(v, [[1.0, 0.0], [1.0, -1.0]])
+    # Walking away from the wall, or along it clear of it, is never changed.
+    away = np.array([[0.5, 0.5], [1.0, 0.0]])
+    np.testing.assert_allclose(keep_out_of_walls(np.array([[0.0, 0.4], [0.0, 0.5]]), away, 0.25, 0.3, wall), away)
+
+
+def test_the_crowd_takes_the_scenarios_obstacles_at_reset():
+    crowd = make_crowd(EnvConfig(crowd="social-force", scenario="doorway", n_humans=10))
+    assert len(crowd.walls) == 0
+    env = CrowdNavEnv(crowd="social-force", scenario="doorway", n_humans=10)
+    env.reset(seed=1000)
+    np.testing.assert_array_equal(env.crowd.walls, env.scenario.obstacle_map.capsules)
+    assert len(env.crowd.walls) == 2
+
+
 def _crowd(n=1, robot_radius=0.3, **kwargs):
     return SocialForceCrowd(n, 0.3, 1.0, robot_radius, **kwargs)
 
@@ -170,6 +207,37 @@ def test_a_crowd_of_ten_in_a_doorway_never_passes_through_the_wall():
     through = np.sign(path[-1, :, 1]) != np.sign(starts[:, 1])
     # Two counter-flows jam a door one body wide; some get through, none through the wall.
     assert through.sum() >= 2
+
+
+def _walls_crossed(before, after, walls) -> int:
+    return sum(_crosses(a, b, wall[:4]) for a, b in zip(before, after) for wall in walls)
+
+
+@pytest.mark.parametrize("world, seeds, steps", [("holonomic", 12, 96), ("unicycle", 3, 96), ("mujoco", 1, 40)])
+def test_ten_social_force_humans_in_the_doorway_family_never_pass_through_its_wall(world, seeds, steps):
+    """The family's own walls (thick capsules) reach the crowd in every world:
+    no human's centre crosses a wall's axis in any step, and in the kinematic
+    worlds (which do not stop bodies) no human's disc even enters a wall."""
+    env = CrowdNavEnv(world=world, crowd="social-force", scenario="doorway", n_humans=10)
+    radius, through = env.config.human.radius, 0
+    for seed in range(seeds):
+        env.reset(seed=1000 + seed)
+        obstacles = env.scenario.obstacle_map
+        before = env.world.state.human_positions.copy()
+        start_side = np.sign(before[:, 1])
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(np.zeros(2))
+            after = env.world.state.human_positions.copy()
+            assert _walls_crossed(before, after, obstacles.capsules) == 0, f"seed {1000 + seed}: through a wall"
+            if world != "mujoco":
+                assert (obstacles.clearance(after) - radius).min() > -1e-9, f"seed {1000 + seed}: into a wall"
+            before = after
+            if terminated or truncated:
+                break
+        through += (np.sign(before[:, 1]) != start_side).sum()
+    env.close()
+    if world == "holonomic":
+        assert through >= 1  # the door is used, not only the wall avoided
 
 
 def test_registered_and_deterministic():

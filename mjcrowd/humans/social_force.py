@@ -32,9 +32,19 @@ the speed to ``max_speed_factor · v_pref``; one explicit Euler step
   capped at v_pref), so these humans do at the end what ORCA's do in every
   scenario: slow down within 1 m of the goal and stay there, still pushed
   by the others. No scenario gives new goals.
-- **Walls** are segments ``(K, 4)`` rows ``x1, y1, x2, y2`` (empty by
-  default), each pushing from its nearest point to the human (Helbing &
-  Molnár's form, as ir-sim's; PySocialForce sums points sampled at 10/m).
+- **Walls** are the scenario's obstacles as capsules ``(K, 5)`` rows
+  ``x1, y1, x2, y2, r`` (``mjcrowd.obstacles``: a wall's axis and half its
+  thickness, a pillar a point and its radius), taken at every ``reset``
+  from ``scenario.obstacle_map`` in every world; ``walls=`` adds fixed ones
+  (``(K, 4)`` segments have r = 0). Each pushes from its nearest surface
+  point (Helbing & Molnár's form, as ir-sim's; PySocialForce sums points
+  sampled at 10/m).
+- **No walking through walls.** The force alone cannot promise it: at the
+  force limit a human walking at 1.3 v_pref into a wall, or squeezed
+  against a door post by others, can end a step inside it. So, as a last
+  resort after the force, a human's step velocity loses its component
+  into any wall whose surface the step would bring its disc into
+  (``keep_out_of_walls``); away from walls it changes nothing.
 - **Rate.** In the kinematic worlds one update per control step (h = dt):
   the world holds velocities for the step, so a finer rate would have
   nothing to act on. In the MuJoCo world the model runs at every control
@@ -61,8 +71,9 @@ import numpy as np
 
 from mjcrowd.config import CONTROL_DT, KINEMATIC_WORLDS, SocialForceConfig
 from mjcrowd.humans.base import Crowd
+from mjcrowd.obstacles import CAPSULE_SIZE
 
-NO_WALLS = np.zeros((0, 4))
+NO_WALLS = np.zeros((0, CAPSULE_SIZE))
 _TINY = 1e-9  # below this a distance or an interaction vector has no direction
 
 
@@ -109,12 +120,21 @@ def interaction_force(positions: np.ndarray, velocities: np.ndarray, radius: flo
     return config.social_strength * np.stack((fx.sum(axis=1), fy.sum(axis=1)), axis=1)
 
 
-def wall_force(positions: np.ndarray, radius: float, walls: np.ndarray, config: SocialForceConfig) -> np.ndarray:
-    """Σ_w A_w exp(−(d_iw − r) / σ) n_iw (Helbing & Molnár 1995) from wall
-    segments ``walls`` (K, 4), each from its nearest point; (N, 2). A human
-    whose centre is on a segment is pushed along the segment's left normal."""
-    if len(walls) == 0:
-        return np.zeros_like(positions)
+def as_capsules(walls) -> np.ndarray:
+    """Wall rows as capsules (K, 5) ``x1, y1, x2, y2, r``; segments (K, 4) get r = 0."""
+    walls = np.asarray(walls, dtype=float)
+    if walls.size == 0:
+        return np.zeros((0, CAPSULE_SIZE))
+    if walls.ndim != 2 or walls.shape[1] not in (4, CAPSULE_SIZE) or not np.isfinite(walls).all():
+        raise ValueError(f"walls must be finite (K, 4) segments or (K, 5) capsules, got shape {walls.shape}")
+    return walls if walls.shape[1] == CAPSULE_SIZE else np.column_stack((walls, np.zeros(len(walls))))
+
+
+def _wall_geometry(positions: np.ndarray, walls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each human's distance to each wall's axis (N, K) and the unit vector
+    from the axis's nearest point to the human (N, K, 2); on the axis, the
+    segment's left normal (a pillar's: none)."""
+    walls = as_capsules(walls)
     a, ab = walls[:, 0:2], walls[:, 2:4] - walls[:, 0:2]
     length2 = np.einsum("kj,kj->k", ab, ab)
     along = np.einsum("nkj,kj->nk", positions[:, None, :] - a[None], ab) / np.maximum(length2, _TINY)[None]
@@ -123,15 +143,50 @@ def wall_force(positions: np.ndarray, radius: float, walls: np.ndarray, config: 
     centre = np.hypot(away[..., 0], away[..., 1])
     normal = np.stack((-ab[:, 1], ab[:, 0]), axis=1) / np.sqrt(np.maximum(length2, _TINY))[:, None]
     direction = np.where((centre > _TINY)[..., None], away / np.maximum(centre, _TINY)[..., None], normal[None])
-    amount = config.obstacle_strength * np.exp(-np.maximum(centre - radius, 0.0) / config.obstacle_sigma)
+    return centre, direction
+
+
+def wall_force(positions: np.ndarray, radius: float, walls: np.ndarray, config: SocialForceConfig) -> np.ndarray:
+    """Σ_w A_w exp(−(d_iw − r) / σ) n_iw (Helbing & Molnár 1995) from walls
+    (capsules (K, 5), or segments (K, 4) of no thickness), each from its
+    nearest point; d_iw − r is the gap from the human's disc to the wall's
+    surface (at least 0); (N, 2). A human whose centre is on a wall's axis
+    is pushed along its left normal."""
+    if len(walls) == 0:
+        return np.zeros_like(positions)
+    walls = as_capsules(walls)
+    centre, direction = _wall_geometry(positions, walls)
+    gap = np.maximum(centre - radius - walls[None, :, 4], 0.0)
+    amount = config.obstacle_strength * np.exp(-gap / config.obstacle_sigma)
     return (amount[..., None] * direction).sum(axis=1)
+
+
+def keep_out_of_walls(positions: np.ndarray, velocities: np.ndarray, step: float, radius: float,
+                      walls: np.ndarray) -> np.ndarray:
+    """The step velocities (N, 2) less their component into each wall whose
+    surface the step ``positions + step·v`` would bring the disc of
+    ``radius`` into (judged at the end of the step, against the nearest
+    point from the start); unchanged where no wall is that close. A last
+    resort (see the module docstring), not part of the model."""
+    if len(walls) == 0:
+        return velocities
+    walls = as_capsules(walls)
+    velocities = velocities.copy()
+    end_centre, _ = _wall_geometry(positions + step * velocities, walls)
+    for k in np.flatnonzero((end_centre < radius + walls[None, :, 4]).any(axis=0)):
+        _, direction = _wall_geometry(positions, walls[k:k + 1])
+        outward = direction[:, 0]  # (N, 2): from the wall to the human
+        inward = np.minimum(np.einsum("nj,nj->n", velocities, outward), 0.0)
+        hits = end_centre[:, k] < radius + walls[k, 4]
+        velocities[hits] -= inward[hits, None] * outward[hits]
+    return velocities
 
 
 class SocialForceCrowd(Crowd):
     """N social-force humans and a robot they always see (see the module docstring).
 
-    ``walls`` (K, 4): wall segments ``x1, y1, x2, y2`` the humans keep away
-    from (none by default). ``tick_dt``: the control tick of a physical world
+    ``walls``: fixed walls the humans keep away from besides the scenario's
+    obstacles (capsules (K, 5) or segments (K, 4); none by default). ``tick_dt``: the control tick of a physical world
     that calls ``tick_velocities``.
     """
 
@@ -153,9 +208,7 @@ class SocialForceCrowd(Crowd):
     def __init__(self, n_humans: int, human_radius: float, human_v_pref: float, robot_radius: float,
                  config: SocialForceConfig = SocialForceConfig(), dt: float = CONTROL_DT,
                  tick_dt: float = 0.01, walls=NO_WALLS) -> None:
-        walls = np.asarray(walls, dtype=float).reshape(-1, 4)
-        if not np.isfinite(walls).all():
-            raise ValueError("walls must be finite (K, 4) segments x1, y1, x2, y2")
+        walls = as_capsules(walls)
         self.n_humans = n_humans
         self.human_radius = float(human_radius)
         self.v_pref = float(human_v_pref)
@@ -163,13 +216,16 @@ class SocialForceCrowd(Crowd):
         self.config = config
         self.dt = float(dt)
         self.tick_dt = float(tick_dt)
-        self.walls = walls
+        self._fixed_walls = walls
+        self.walls = walls  # the fixed walls and, after reset, the scenario's obstacles
         self.max_speed = config.max_speed_factor * self.v_pref
         # The bodies that push: the humans first, the robot last.
         self._radii = np.append(np.full(n_humans, self.human_radius), self.robot_radius)
         self._tick_velocity = np.zeros((n_humans, 2))  # the model's velocities in a physical world
 
     def reset(self, scenario, rng: np.random.Generator) -> None:
+        obstacles = NO_WALLS if scenario is None else scenario.obstacle_map.capsules
+        self.walls = np.vstack((self._fixed_walls, obstacles)) if len(obstacles) else self._fixed_walls
         self._tick_velocity = np.zeros((self.n_humans, 2))  # every body starts at rest
 
     def desired_velocities(self, human_pos: np.ndarray, human_goals: np.ndarray) -> np.ndarray:
@@ -197,7 +253,8 @@ class SocialForceCrowd(Crowd):
         human_vel = np.asarray(human_vel, dtype=float).reshape(-1, 2)
         acceleration = self.accelerations(human_pos, human_vel, np.asarray(human_goals, dtype=float),
                                           np.asarray(robot_pos, dtype=float), np.asarray(robot_vel, dtype=float))
-        return _limit_norm(human_vel + step * acceleration, self.max_speed)
+        velocity = _limit_norm(human_vel + step * acceleration, self.max_speed)
+        return keep_out_of_walls(human_pos, velocity, step, self.human_radius, self.walls)
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         # Changes no state: in a physical world tick_velocities replaces it before the physics runs.
@@ -209,4 +266,5 @@ class SocialForceCrowd(Crowd):
         return self._tick_velocity.copy()
 
 
-__all__ = ["NO_WALLS", "SocialForceCrowd", "desired_force", "interaction_force", "wall_force"]
+__all__ = ["NO_WALLS", "SocialForceCrowd", "as_capsules", "desired_force", "interaction_force", "keep_out_of_walls",
+           "wall_force"]
