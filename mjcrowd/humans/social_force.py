@@ -76,17 +76,55 @@ from mjcrowd.obstacles import CAPSULE_SIZE
 NO_WALLS = np.zeros((0, CAPSULE_SIZE))
 _TINY = 1e-9  # below this a distance or an interaction vector has no direction
 
+# Every 2-vector below is a complex number x + iy: one array operation where
+# x and y would take two, and the left normal of u is i·u. The per-step cost
+# of a crowd of 10 is numpy's per-call overhead, not arithmetic
+# (benchmarks/crowd_step_cost.py).
 
-def _limit_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
-    """Rows longer than ``limit`` scaled down to it, direction kept."""
-    norm = np.hypot(vectors[:, 0], vectors[:, 1])
-    scale = np.where(norm > limit, limit / np.maximum(norm, _TINY), 1.0)
-    return vectors * scale[:, None]
+
+def _complex(xy) -> np.ndarray:
+    """(N, 2) rows (or one (2,) point) as N complex numbers, without a copy
+    where they are contiguous float64 already."""
+    return np.ascontiguousarray(xy, dtype=float).view(np.complex128).reshape(-1)
+
+
+def _real(z: np.ndarray) -> np.ndarray:
+    """Complex numbers (N,) as (N, 2) rows x, y (a view)."""
+    return np.ascontiguousarray(z).view(np.float64).reshape(-1, 2)
+
+
+def _limit(z: np.ndarray, limit: float) -> np.ndarray:
+    """Vectors longer than ``limit`` scaled down to it, direction kept."""
+    return z * np.minimum(1.0, limit / np.maximum(np.abs(z), _TINY))
 
 
 def desired_force(velocities: np.ndarray, desired: np.ndarray, config: SocialForceConfig) -> np.ndarray:
     """(v⁰ − v) / τ for every human, (N, 2)."""
     return (desired - velocities) / config.relaxation_time
+
+
+def _interaction(z, zv, other_z, other_zv, reach_radii, config: SocialForceConfig) -> np.ndarray:
+    """``interaction_force`` on complex positions and velocities, (N,)
+    complex; ``reach_radii`` (M,) the humans' radius plus each other's. A
+    pair whose centres coincide (a human and itself) is left out."""
+    offset = other_z[None, :] - z[:, None]  # (N, M): from i to j
+    centre = np.abs(offset)
+    e = offset * (1.0 / np.maximum(centre, _TINY))
+    t = config.lambda_importance * (zv[:, None] - other_zv[None, :]) + e
+    t_norm = np.abs(t)
+    valid = (centre > _TINY) & (t_norm > _TINY)
+    t_norm = np.maximum(t_norm, _TINY)
+    b = config.gamma * t_norm
+    turn = e * t.conjugate()
+    theta = np.arctan2(turn.imag, turn.real)  # signed, from t̂ to e
+    # d / B, and infinite (no force at all) for the pairs left out
+    reach = np.where(valid, np.maximum(centre - reach_radii[None, :], 0.0) / b, np.inf)
+    b_theta2 = (b * theta) ** 2
+    slowing = np.exp(-(reach + config.n_velocity ** 2 * b_theta2))
+    sideways = np.sign(theta) * np.exp(-(reach + config.n_angular ** 2 * b_theta2))  # none head-on
+    # −A·slowing along t̂, −A·sign(θ)·sideways along its left normal i·t̂
+    force = ((slowing + 1j * sideways) * t / t_norm).sum(axis=1)
+    return -config.social_strength * force
 
 
 def interaction_force(positions: np.ndarray, velocities: np.ndarray, radius: float, other_positions: np.ndarray,
@@ -95,29 +133,14 @@ def interaction_force(positions: np.ndarray, velocities: np.ndarray, radius: flo
     """Σ_j f_ij (Moussaïd et al. 2009) on each of the N humans (of ``radius``)
     from M others (``other_radii`` (M,)), (N, 2); d is the gap between the
     bodies. With ``self_index`` the first N others are the humans themselves
-    and the diagonal is left out.
+    and the diagonal is left out. All N×M pairs in one numpy pass.
     """
-    n = len(positions)
-    offset = other_positions[None, :, :] - positions[:, None, :]  # (N, M, 2): from i to j
-    centre = np.hypot(offset[..., 0], offset[..., 1])
-    valid = centre > _TINY
-    if self_index:
-        valid[np.arange(n), np.arange(n)] = False
-    e = offset / np.where(valid, centre, 1.0)[..., None]
-    t = config.lambda_importance * (velocities[:, None, :] - other_velocities[None, :, :]) + e
-    t_norm = np.hypot(t[..., 0], t[..., 1])
-    valid &= t_norm > _TINY
-    t_hat = t / np.where(valid, t_norm, 1.0)[..., None]
-    b = config.gamma * np.where(valid, t_norm, 1.0)
-    theta = np.arctan2(t_hat[..., 0] * e[..., 1] - t_hat[..., 1] * e[..., 0],
-                       t_hat[..., 0] * e[..., 0] + t_hat[..., 1] * e[..., 1])
-    distance = np.maximum(centre - radius - other_radii[None, :], 0.0)
-    slowing = -np.exp(-distance / b - (config.n_velocity * b * theta) ** 2)
-    sideways = -np.sign(theta) * np.exp(-distance / b - (config.n_angular * b * theta) ** 2)
-    # slowing along t̂, sideways along its left normal (−t̂y, t̂x)
-    fx = np.where(valid, slowing * t_hat[..., 0] - sideways * t_hat[..., 1], 0.0)
-    fy = np.where(valid, slowing * t_hat[..., 1] + sideways * t_hat[..., 0], 0.0)
-    return config.social_strength * np.stack((fx.sum(axis=1), fy.sum(axis=1)), axis=1)
+    others = _complex(other_positions)
+    if self_index:  # exactly zero offsets on the diagonal, left out as coinciding
+        others = np.concatenate((_complex(positions), others[len(positions):]))
+    force = _interaction(_complex(positions), _complex(velocities), others, _complex(other_velocities),
+                         radius + np.asarray(other_radii, dtype=float), config)
+    return _real(force)
 
 
 def as_capsules(walls) -> np.ndarray:
@@ -130,64 +153,86 @@ def as_capsules(walls) -> np.ndarray:
     return walls if walls.shape[1] == CAPSULE_SIZE else np.column_stack((walls, np.zeros(len(walls))))
 
 
-def _wall_geometry(positions: np.ndarray, walls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each human's distance to each wall's axis (N, K) and the unit vector
-    from the axis's nearest point to the human (N, K, 2); on the axis, the
-    segment's left normal (a pillar's: none)."""
-    walls = as_capsules(walls)
-    a, ab = walls[:, 0:2], walls[:, 2:4] - walls[:, 0:2]
-    length2 = np.einsum("kj,kj->k", ab, ab)
-    along = np.einsum("nkj,kj->nk", positions[:, None, :] - a[None], ab) / np.maximum(length2, _TINY)[None]
-    nearest = a[None] + np.clip(along, 0.0, 1.0)[..., None] * ab[None]
-    away = positions[:, None, :] - nearest  # (N, K, 2)
-    centre = np.hypot(away[..., 0], away[..., 1])
-    normal = np.stack((-ab[:, 1], ab[:, 0]), axis=1) / np.sqrt(np.maximum(length2, _TINY))[:, None]
-    direction = np.where((centre > _TINY)[..., None], away / np.maximum(centre, _TINY)[..., None], normal[None])
-    return centre, direction
+class Walls:
+    """Capsules (K, 5) with what every step asks of them precomputed (a
+    layout's walls are fixed for an episode). Positions are complex (N,)."""
+
+    def __init__(self, walls) -> None:
+        self.capsules = as_capsules(walls)
+        self._a = _complex(self.capsules[:, 0:2])
+        self._ab = _complex(self.capsules[:, 2:4]) - self._a
+        length2 = np.abs(self._ab) ** 2
+        self._inverse_length2 = 1.0 / np.maximum(length2, _TINY)
+        self._normal = 1j * self._ab / np.sqrt(np.maximum(length2, _TINY))  # left normal; 0 for a pillar
+        self.radius = self.capsules[:, 4]
+
+    def __len__(self) -> int:
+        return len(self.capsules)
+
+    def axis_offsets(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each human's distance to each wall's axis (N, K) and the offset
+        from the axis's nearest point to the human (N, K)."""
+        start = z[:, None] - self._a[None]
+        along = np.clip((start * self._ab.conjugate()).real * self._inverse_length2, 0.0, 1.0)
+        away = start - along * self._ab
+        return np.abs(away), away
+
+    def outward(self, distance: np.ndarray, away: np.ndarray) -> np.ndarray:
+        """Unit vectors (N, K) from the walls to the humans; on an axis, its left normal."""
+        return np.where(distance > _TINY, away / np.maximum(distance, _TINY), self._normal[None])
+
+    def force(self, z: np.ndarray, radius: float, config: SocialForceConfig) -> np.ndarray:
+        """``wall_force``, (N,) complex."""
+        distance, away = self.axis_offsets(z)
+        gap = np.maximum(distance - radius - self.radius[None], 0.0)
+        amount = config.obstacle_strength * np.exp(-gap / config.obstacle_sigma)
+        return (amount * self.outward(distance, away)).sum(axis=1)
+
+    def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float) -> np.ndarray:
+        """``keep_out_of_walls``, (N,) complex."""
+        end_distance, _ = self.axis_offsets(z + step * zv)
+        hits = end_distance < radius + self.radius[None]
+        if not hits.any():
+            return zv
+        outward = self.outward(*self.axis_offsets(z))
+        for k in np.flatnonzero(hits.any(axis=0)):
+            inward = np.minimum((zv * outward[:, k].conjugate()).real, 0.0)
+            zv = np.where(hits[:, k], zv - inward * outward[:, k], zv)
+        return zv
 
 
-def wall_force(positions: np.ndarray, radius: float, walls: np.ndarray, config: SocialForceConfig) -> np.ndarray:
+def wall_force(positions: np.ndarray, radius: float, walls, config: SocialForceConfig) -> np.ndarray:
     """Σ_w A_w exp(−(d_iw − r) / σ) n_iw (Helbing & Molnár 1995) from walls
     (capsules (K, 5), or segments (K, 4) of no thickness), each from its
     nearest point; d_iw − r is the gap from the human's disc to the wall's
     surface (at least 0); (N, 2). A human whose centre is on a wall's axis
     is pushed along its left normal."""
-    if len(walls) == 0:
-        return np.zeros_like(positions)
-    walls = as_capsules(walls)
-    centre, direction = _wall_geometry(positions, walls)
-    gap = np.maximum(centre - radius - walls[None, :, 4], 0.0)
-    amount = config.obstacle_strength * np.exp(-gap / config.obstacle_sigma)
-    return (amount[..., None] * direction).sum(axis=1)
+    walls = Walls(walls)
+    if not len(walls):
+        return np.zeros_like(np.asarray(positions, dtype=float))
+    return _real(walls.force(_complex(positions), radius, config))
 
 
 def keep_out_of_walls(positions: np.ndarray, velocities: np.ndarray, step: float, radius: float,
-                      walls: np.ndarray) -> np.ndarray:
+                      walls) -> np.ndarray:
     """The step velocities (N, 2) less their component into each wall whose
     surface the step ``positions + step·v`` would bring the disc of
-    ``radius`` into (judged at the end of the step, against the nearest
-    point from the start); unchanged where no wall is that close. A last
-    resort (see the module docstring), not part of the model."""
-    if len(walls) == 0:
-        return velocities
-    walls = as_capsules(walls)
-    velocities = velocities.copy()
-    end_centre, _ = _wall_geometry(positions + step * velocities, walls)
-    for k in np.flatnonzero((end_centre < radius + walls[None, :, 4]).any(axis=0)):
-        _, direction = _wall_geometry(positions, walls[k:k + 1])
-        outward = direction[:, 0]  # (N, 2): from the wall to the human
-        inward = np.minimum(np.einsum("nj,nj->n", velocities, outward), 0.0)
-        hits = end_centre[:, k] < radius + walls[k, 4]
-        velocities[hits] -= inward[hits, None] * outward[hits]
-    return velocities
+    ``radius`` into (judged at the end of the step, along the direction
+    from the wall's nearest point at the start); unchanged where no wall is
+    that close. A last resort (see the module docstring), not part of the
+    model."""
+    walls = Walls(walls)
+    if not len(walls):
+        return np.asarray(velocities, dtype=float)
+    return _real(walls.keep_out(_complex(positions), _complex(velocities), step, radius))
 
 
 class SocialForceCrowd(Crowd):
     """N social-force humans and a robot they always see (see the module docstring).
 
     ``walls``: fixed walls the humans keep away from besides the scenario's
-    obstacles (capsules (K, 5) or segments (K, 4); none by default). ``tick_dt``: the control tick of a physical world
-    that calls ``tick_velocities``.
+    obstacles (capsules (K, 5) or segments (K, 4); none by default). ``tick_dt``:
+    the control tick of a physical world that calls ``tick_velocities``.
     """
 
     @classmethod
@@ -217,44 +262,64 @@ class SocialForceCrowd(Crowd):
         self.dt = float(dt)
         self.tick_dt = float(tick_dt)
         self._fixed_walls = walls
-        self.walls = walls  # the fixed walls and, after reset, the scenario's obstacles
+        self._set_walls(walls)
         self.max_speed = config.max_speed_factor * self.v_pref
         # The bodies that push: the humans first, the robot last.
         self._radii = np.append(np.full(n_humans, self.human_radius), self.robot_radius)
+        self._reach_radii = self.human_radius + self._radii
+        self._others = np.zeros(n_humans + 1, dtype=complex)  # positions of the bodies that push
+        self._others_velocity = np.zeros(n_humans + 1, dtype=complex)
         self._tick_velocity = np.zeros((n_humans, 2))  # the model's velocities in a physical world
+
+    def _set_walls(self, walls: np.ndarray) -> None:
+        self.walls = walls  # the fixed walls and, after reset, the scenario's obstacles
+        self._walls = Walls(walls)
 
     def reset(self, scenario, rng: np.random.Generator) -> None:
         obstacles = NO_WALLS if scenario is None else scenario.obstacle_map.capsules
-        self.walls = np.vstack((self._fixed_walls, obstacles)) if len(obstacles) else self._fixed_walls
+        walls = np.vstack((self._fixed_walls, obstacles)) if len(obstacles) else self._fixed_walls
+        if not np.array_equal(walls, self.walls):
+            self._set_walls(walls)
         self._tick_velocity = np.zeros((self.n_humans, 2))  # every body starts at rest
 
+    def _desired(self, z: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        # orca.preferred_velocity for all at once: towards the goal, unit
+        # length beyond 1 m; then at most v_pref.
+        offset = goals - z
+        length = np.abs(offset)
+        return offset * (np.minimum(np.minimum(length, 1.0), self.v_pref) / np.maximum(length, _TINY))
+
     def desired_velocities(self, human_pos: np.ndarray, human_goals: np.ndarray) -> np.ndarray:
-        """v⁰: ORCA's preferred velocity towards the goal, at most v_pref."""
-        # orca.preferred_velocity for all at once: towards the goal, unit length beyond 1 m.
-        offset = human_goals - human_pos
-        length = np.hypot(offset[:, 0], offset[:, 1])
-        desired = offset / np.maximum(length, 1.0)[:, None]
-        return _limit_norm(desired, self.v_pref)
+        """v⁰: ORCA's preferred velocity towards the goal, at most v_pref, (N, 2)."""
+        return _real(self._desired(_complex(human_pos), _complex(human_goals)))
+
+    def _accelerations(self, z, zv, goals, robot_pos, robot_vel) -> np.ndarray:
+        config = self.config
+        n = self.n_humans
+        others, others_velocity = self._others, self._others_velocity
+        others[:n], others[n] = z, complex(robot_pos[0], robot_pos[1])
+        others_velocity[:n], others_velocity[n] = zv, complex(robot_vel[0], robot_vel[1])
+        total = ((self._desired(z, goals) - zv) / config.relaxation_time
+                 + _interaction(z, zv, others, others_velocity, self._reach_radii, config))
+        if len(self._walls):
+            total = total + self._walls.force(z, self.human_radius, config)
+        return _limit(total, config.max_acceleration)
 
     def accelerations(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         """The model's total force per unit mass on each human (N, 2), limited."""
-        config = self.config
-        others_pos = np.vstack((human_pos, np.reshape(robot_pos, (1, 2))))
-        others_vel = np.vstack((human_vel, np.reshape(robot_vel, (1, 2))))
-        total = (desired_force(human_vel, self.desired_velocities(human_pos, human_goals), config)
-                 + interaction_force(human_pos, human_vel, self.human_radius, others_pos, others_vel, self._radii,
-                                     config)
-                 + wall_force(human_pos, self.human_radius, self.walls, config))
-        return _limit_norm(total, config.max_acceleration)
+        return _real(self._accelerations(_complex(human_pos), _complex(human_vel), _complex(human_goals),
+                                         np.asarray(robot_pos, dtype=float).reshape(2),
+                                         np.asarray(robot_vel, dtype=float).reshape(2)))
 
     def advance(self, step: float, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
-        """One Euler step of ``step`` seconds: v + step·a, speed limited."""
-        human_pos = np.asarray(human_pos, dtype=float).reshape(-1, 2)
-        human_vel = np.asarray(human_vel, dtype=float).reshape(-1, 2)
-        acceleration = self.accelerations(human_pos, human_vel, np.asarray(human_goals, dtype=float),
-                                          np.asarray(robot_pos, dtype=float), np.asarray(robot_vel, dtype=float))
-        velocity = _limit_norm(human_vel + step * acceleration, self.max_speed)
-        return keep_out_of_walls(human_pos, velocity, step, self.human_radius, self.walls)
+        """One Euler step of ``step`` seconds: v + step·a, speed limited, kept out of walls; (N, 2)."""
+        z, zv = _complex(human_pos), _complex(human_vel)
+        acceleration = self._accelerations(z, zv, _complex(human_goals), np.asarray(robot_pos, dtype=float).reshape(2),
+                                           np.asarray(robot_vel, dtype=float).reshape(2))
+        velocity = _limit(zv + step * acceleration, self.max_speed)
+        if len(self._walls):
+            velocity = self._walls.keep_out(z, velocity, step, self.human_radius)
+        return _real(velocity)
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         # Changes no state: in a physical world tick_velocities replaces it before the physics runs.
@@ -266,5 +331,5 @@ class SocialForceCrowd(Crowd):
         return self._tick_velocity.copy()
 
 
-__all__ = ["NO_WALLS", "SocialForceCrowd", "as_capsules", "desired_force", "interaction_force", "keep_out_of_walls",
-           "wall_force"]
+__all__ = ["NO_WALLS", "SocialForceCrowd", "Walls", "as_capsules", "desired_force", "interaction_force",
+           "keep_out_of_walls", "wall_force"]
