@@ -93,7 +93,8 @@ def main() -> None:
     print("social force against ORCA, open floor (circle_crossing):")
     print("  humans   ORCA step   SF step   ratio   |  ORCA crowd   SF crowd   ratio")
     for n in SIZES:
-        (o_step, o_crowd), (s_step, s_crowd) = ms["orca", n, "circle_crossing"], ms["social-force", n, "circle_crossing"]
+        o_step, o_crowd = ms["orca", n, "circle_crossing"]
+        s_step, s_crowd = ms["social-force", n, "circle_crossing"]
         print(f"  {n:6d}  {o_step:7.3f} ms  {s_step:6.3f} ms  {s_step / o_step:5.2f}x  |  {o_crowd:7.3f} ms  "
               f"{s_crowd:7.3f} ms  {s_crowd / o_crowd:5.2f}x")
     print(f"walls (corridor, 2 capsules) against none (circle_crossing), {WALLS_AT} humans:")

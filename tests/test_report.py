@@ -288,3 +288,87 @@ def test_a_ladder_label_says_how_the_humans_react():
     assert ladder_label({**run, "robot_visible": True}) == f"{policy_label('orca', {})} (robot visible)"
     assert ladder_label({**run, "env_kwargs": {"crowd": "social-force"}}) == \
         f"{policy_label('orca', {})} (social-force humans)"
+
+
+def _walled_gap_run(root, name: str, old: bool = False) -> None:
+    """A doorway gap run by hand: one MuJoCo collision into a wall, one into a
+    person (the robot ran into them); with ``old``, summaries as written before
+    ``obstacle_collision_rate`` and ``who_hit_whom`` existed."""
+    from dataclasses import replace
+
+    records = {"holonomic": [replace(_record(0, S), social=None), _record(1, C), _record(2, C)],
+               "mujoco": [_record(0, S), _record(1, C), _record(2, C)]}
+    records["holonomic"][1] = replace(records["holonomic"][1], collision_with="obstacle")
+    records["holonomic"][2] = replace(records["holonomic"][2], collision_with="human")
+    records["mujoco"] = [replace(r, collision_with=w, who_hit_whom=h) for r, w, h in zip(
+        records["mujoco"], (None, "obstacle", "human"),
+        ({"robot_into_person": 0, "person_into_robot": 0}, {"robot_into_person": 0, "person_into_robot": 0},
+         {"robot_into_person": 1, "person_into_robot": 2}))]
+    summaries = {w: summarize(r) for w, r in records.items()}
+    if old:
+        for summary in summaries.values():
+            summary.pop("obstacle_collision_rate")
+            summary.pop("who_hit_whom", None)
+    for world, recs in records.items():
+        (root / name / world).mkdir(parents=True)
+        (root / name / world / "episodes.jsonl").write_text("".join(json.dumps(r.to_json()) + "\n" for r in recs))
+    payload = {"policy": "straight", "policy_kwargs": {}, "env_kwargs": {"n_humans": 5, "scenario": "doorway"},
+               "summaries": summaries, "pairs": pair_statistics(records["holonomic"], records["mujoco"])}
+    (root / name / "gap.json").write_text(json.dumps(payload))
+
+
+def _table_rows(text: str, section: str, start: str) -> list[list[str]]:
+    body = text.split(section, 1)[1].split("\n## ", 1)[0]
+    return [_cells(line) for line in body.splitlines() if line.startswith(start)]
+
+
+def _cells(line: str) -> list[str]:
+    return line.removeprefix("| ").removesuffix(" |").split(" | ")
+
+
+def test_the_report_says_what_hit_what_where_the_runs_have_it(tmp_path):
+    from mjcrowd.evaluation.report.gap import GAP_HEADERS
+    from mjcrowd.evaluation.report.paper import HEADERS as PAPER_HEADERS
+
+    _walled_gap_run(tmp_path / "new", "straight_doorway")
+    text = write_report(tmp_path / "new").text
+    # Tables I/II: one of the three episodes hit a wall, in each world; MuJoCo's who hit whom.
+    header, = _table_rows(text, "### Table I", "| method")
+    assert header[len(PAPER_HEADERS):] == ["collision: of which obstacles", "robot→person / person→robot"]
+    holonomic, = _table_rows(text, "### Table I", "| straight to goal | holonomic")
+    mujoco, = _table_rows(text, "### Table I", "| straight to goal | MuJoCo")
+    assert holonomic[-2:] == [f"{1 / 3:.3f}", "-"] and mujoco[-2:] == [f"{1 / 3:.3f}", "1 / 2"]
+    # The gap table and the per-scenario table carry them too.
+    gap_header, = _table_rows(text, "## The sim-to-real gap", "| policy")
+    gap_row, = _table_rows(text, "## The sim-to-real gap", "| straight to goal")
+    assert gap_header[len(GAP_HEADERS):] == ["MuJoCo collisions: of which obstacles",
+                                             "MuJoCo who hit whom: robot→person / person→robot"]
+    assert gap_row[-2:] == [f"{1 / 3:.3f}", "1 / 2"]
+    scenario, = _table_rows(text, "## Per scenario family", "| doorway")
+    assert scenario[3:] == ["0.333 [0.061, 0.792]", f"{2 / 3:.3f}", f"{1 / 3:.3f}",
+                            "0.333 [0.061, 0.792]", f"{2 / 3:.3f}", f"{1 / 3:.3f}", "1 / 2"]
+    # Runs written before the keys: the tables they always had, column for column.
+    _walled_gap_run(tmp_path / "old", "straight_doorway", old=True)
+    old = write_report(tmp_path / "old").text
+    assert "obstacles" not in old and "person" not in old.split("## Social metrics")[0]
+    assert _table_rows(old, "### Table I", "| method")[0] == PAPER_HEADERS
+    assert _table_rows(old, "## The sim-to-real gap", "| policy")[0] == GAP_HEADERS
+
+
+def test_crowdnav_runs_get_no_obstacle_column_and_ladders_say_who_hit_whom(gap_dir, tmp_path):
+    from mjcrowd.evaluation.report.ladder import LADDER_HEADERS, ladder_markdown
+
+    text = write_report(gap_dir).text  # circle crossing: no walls, no obstacle collisions
+    assert "of which obstacles" not in text and "## Per scenario family" not in text
+    assert "MuJoCo who hit whom: robot→person / person→robot" in text  # new gap runs carry it
+    summary = summarize([_record(0, "success"), _record(1, "collision")])
+    rung = {"name": "bare-mujoco", "world": "mujoco", "robot_radius": 0.3, "same_as": None, "change": None,
+            "perception": None, "summary": {**summary, "who_hit_whom": {"robot_into_person": 3,
+                                                                       "person_into_robot": 4}}}
+    run = {"mode": "ladder", "policy": "straight", "policy_kwargs": {}, "env_kwargs": {"scenario": "corridor"},
+           "humans": 5, "cases": 2, "seeds": [0, 1], "footprint": {"why": "the true radius"}, "rungs": [rung]}
+    header, row = (_cells(line) for line in ladder_markdown(run).splitlines()[2:5:2])
+    assert header[len(LADDER_HEADERS):] == ["collision: of which obstacles", "robot→person / person→robot"]
+    assert row[-2:] == ["0.000", "3 / 4"]
+    rung["summary"] = {k: v for k, v in summary.items() if k != "obstacle_collision_rate"}  # an older ladder.json
+    assert ladder_markdown(run).splitlines()[2] == "| " + " | ".join(LADDER_HEADERS) + " |"

@@ -22,6 +22,7 @@ from mjcrowd.evaluation.report.headline import headline_table
 from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.ladder import ladder_tables
 from mjcrowd.evaluation.report.paper import paper_tables
+from mjcrowd.evaluation.report.scenarios import scenario_table
 from mjcrowd.evaluation.report.social import social_table
 from mjcrowd.evaluation.report.sources import (
     GapEpisodes, Skipped, gap_files, ladder_files, load_eval_runs, load_gap_runs, load_ladder_runs)
@@ -80,6 +81,9 @@ def write_report(directory: str | Path, baseline: str | None = None) -> WrittenR
         parts += [f"## Headline: {headline.title}", "", headline.markdown(), "", headline.note, ""]
     if runs:
         parts += ["## Tables I and II", "", paper_tables(runs), "## The sim-to-real gap", "", gap_table(runs), ""]
+        scenarios = scenario_table(runs)  # only once runs of more than circle crossing are present
+        if scenarios is not None:
+            parts += [f"## {scenarios.title}", "", scenarios.markdown(), ""]
         # Every run's episodes are read, compared or not, so none of them is corrupt unsaid.
         episodes = GapEpisodes(skipped)
         for run in runs:

@@ -8,6 +8,7 @@ from pathlib import Path
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.evaluation.records import GAP_TABLE_FILE
+from mjcrowd.evaluation.report import collisions
 from mjcrowd.evaluation.report.tables import SUMMARY_COLUMNS, markdown, paired_change
 from mjcrowd.evaluation.statistics import format_p, format_rate, paired_from_counts
 
@@ -75,9 +76,24 @@ GAP_NOTE = ("Change: MuJoCo minus holonomic success, paired by case (normal inte
             "differences); McNemar: exact two-sided test on the cases whose success differs.")
 
 
+def _extra_columns(runs: list[dict]) -> tuple[bool, bool]:
+    """Whether the table shows MuJoCo's obstacle collisions, and who hit whom (``report.collisions``)."""
+    mujoco = [run["summaries"]["mujoco"] for run in runs]
+    return (collisions.shows_obstacles((run["env_kwargs"], [s]) for run, s in zip(runs, mujoco)),
+            collisions.shows_who_hit_whom(mujoco))
+
+
+def gap_headers(runs: list[dict]) -> list[str]:
+    """GAP_HEADERS, then MuJoCo's obstacle collisions and who hit whom where the runs have them."""
+    obstacles, who = _extra_columns(runs)
+    return [*GAP_HEADERS, *(["MuJoCo collisions: " + collisions.OBSTACLE_HEADER] if obstacles else []),
+            *(["MuJoCo who hit whom: " + collisions.WHO_HIT_WHOM_HEADER] if who else [])]
+
+
 def gap_rows(runs: list[dict]) -> list[list[str]]:
     """One row per policy and crowd size: the success it loses and what the loss is made of."""
     rows = []
+    obstacles, who = _extra_columns(runs)
     for run in runs:
         h, m, p = run["summaries"]["holonomic"], run["summaries"]["mujoco"], run["pairs"]
         paired = gap_comparison(run)
@@ -85,9 +101,10 @@ def gap_rows(runs: list[dict]) -> list[list[str]]:
             run["label"], str(run["humans"]), format_rate(h["success_rate"], h["episodes"]),
             format_rate(m["success_rate"], m["episodes"]), paired_change(paired), format_p(paired.p_mcnemar),
             f"{p['outcome_agreement']:.3f}", f"{p['tracking_error_mean']:.3f}", f"{p['omega_mean']:.2f}",
-            f"{p['episodes_with_contact']:.3f}", f"{p['collisions_with_contact']} / {p['collisions_disc_only']}"])
+            f"{p['episodes_with_contact']:.3f}", f"{p['collisions_with_contact']} / {p['collisions_disc_only']}",
+            *([collisions.obstacle_cell(m)] if obstacles else []), *([collisions.who_hit_whom_cell(m)] if who else [])])
     return rows
 
 
 def gap_table(runs: list[dict]) -> str:
-    return "\n".join([markdown(GAP_HEADERS, gap_rows(runs)), "", GAP_NOTE])
+    return "\n".join([markdown(gap_headers(runs), gap_rows(runs)), "", GAP_NOTE])

@@ -21,7 +21,7 @@ from mjcrowd.evaluation.report.cases import case_browser
 from mjcrowd.evaluation.report.comparisons import HEADERS as COMPARISON_HEADERS
 from mjcrowd.evaluation.report.comparisons import check_baseline, comparison_rows
 from mjcrowd.evaluation.report.document import GAP_FIGURE_FILE
-from mjcrowd.evaluation.report.gap import GAP_HEADERS, GAP_NOTE, gap_rows
+from mjcrowd.evaluation.report.gap import GAP_NOTE, gap_headers, gap_rows
 from mjcrowd.evaluation.report.headline import RUNG_ORDER, headline_cells, headline_table
 from mjcrowd.evaluation.report.labels import DISPLAY_NAMES
 from mjcrowd.evaluation.report.ladder import rung_table, success_per_rung
@@ -99,7 +99,7 @@ def page_context(directory: Path, baseline: str | None, skipped: list[Skipped]) 
     policies = sorted({run["policy"] for run in [*runs, *ladders, *evals]} | set(DISPLAY_NAMES))
     media = find_media(directory, policies, skip=(ASSETS_DIR,))
     comparisons = comparison_rows(runs, baseline, episodes)
-    gap = Table("One row per policy and crowd size", GAP_HEADERS, gap_rows(runs), GAP_NOTE) if runs else None
+    gap = Table("One row per policy and crowd size", gap_headers(runs), gap_rows(runs), GAP_NOTE) if runs else None
     sections = {
         "headline": headline_table(runs, evals, ladders),
         "headline_plots": _plots(headline_figures(headline_cells(runs, evals, ladders), RUNG_ORDER), "headline-plot"),

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from mjcrowd.atomic import atomic_write_text
 from mjcrowd.evaluation.records import LADDER_FIGURE_FILE, LADDER_TABLE_FILE
+from mjcrowd.evaluation.report import collisions
 from mjcrowd.evaluation.report.figures import plot_ladder
 from mjcrowd.evaluation.report.labels import ladder_label
 from mjcrowd.evaluation.report.tables import Table, fixed_width, markdown
@@ -20,6 +21,26 @@ def _fmt(value, spec: str) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     return spec.format(value)
+
+
+def _extra_columns(run: dict) -> tuple[bool, bool]:
+    """Whether a ladder's table shows obstacle collisions, and who hit whom (``report.collisions``)."""
+    summaries = [row["summary"] for row in run["rungs"]]
+    return (collisions.shows_obstacles([(run.get("env_kwargs", {}), summaries)]),
+            collisions.shows_who_hit_whom(summaries))
+
+
+def ladder_headers(run: dict) -> list[str]:
+    """LADDER_HEADERS, then obstacle collisions and who hit whom where the rungs have them."""
+    obstacles, who = _extra_columns(run)
+    return [*LADDER_HEADERS, *(["collision: " + collisions.OBSTACLE_HEADER] if obstacles else []),
+            *([collisions.WHO_HIT_WHOM_HEADER] if who else [])]
+
+
+def ladder_rows(run: dict) -> list[list[str]]:
+    obstacles, who = _extra_columns(run)
+    return [[*ladder_cells(row), *([collisions.obstacle_cell(row["summary"])] if obstacles else []),
+             *([collisions.who_hit_whom_cell(row["summary"])] if who else [])] for row in run["rungs"]]
 
 
 def ladder_cells(row: dict) -> list[str]:
@@ -52,11 +73,11 @@ def _robot_note(run: dict) -> str:
 
 
 def format_ladder_table(run: dict) -> str:
-    return "\n".join([_caption(run), fixed_width(LADDER_HEADERS, [ladder_cells(row) for row in run["rungs"]])])
+    return "\n".join([_caption(run), fixed_width(ladder_headers(run), ladder_rows(run))])
 
 
 def ladder_markdown(run: dict) -> str:
-    return "\n".join([f"*{_caption(run)}*", "", markdown(LADDER_HEADERS, [ladder_cells(row) for row in run["rungs"]])])
+    return "\n".join([f"*{_caption(run)}*", "", markdown(ladder_headers(run), ladder_rows(run))])
 
 
 def present_ladder(run: dict, out_dir: str | Path | None = None) -> str:
@@ -91,7 +112,7 @@ def success_per_rung(runs: list[dict]) -> list[Table]:
 
 def rung_table(run: dict) -> Table:
     """One ladder run rung by rung, its caption as the title."""
-    return Table(_caption(run), LADDER_HEADERS, [ladder_cells(row) for row in run["rungs"]])
+    return Table(_caption(run), ladder_headers(run), ladder_rows(run))
 
 
 def ladder_tables(runs: list[dict]) -> str:

@@ -9,6 +9,7 @@ at 10 humans.
 from __future__ import annotations
 
 from mjcrowd.evaluation.metrics import OUTCOMES
+from mjcrowd.evaluation.report import collisions
 from mjcrowd.evaluation.report.labels import DISPLAY_NAMES, WORLD_NAMES
 from mjcrowd.evaluation.report.tables import Table
 from mjcrowd.evaluation.statistics import format_rate
@@ -50,11 +51,17 @@ def paper_table_list(runs: list[dict]) -> list[Table]:
     tables = []
     for humans in sorted({r["humans"] for r in runs}):
         number = {5: "Table I: ", 10: "Table II: "}.get(humans, "")
-        rows = [[run["label"], name, *rate_cells(run["summaries"][world])]
-                for run in runs if run["humans"] == humans for world, name in WORLD_NAMES.items()]
-        rows += [[f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic", *_paper_cells(values)]
+        group = [run for run in runs if run["humans"] == humans]
+        obstacles = collisions.shows_obstacles((run["env_kwargs"], run["summaries"].values()) for run in group)
+        who = collisions.shows_who_hit_whom(s for run in group for s in run["summaries"].values())
+        extra = [*([collisions.obstacle_cell] if obstacles else []), *([collisions.who_hit_whom_cell] if who else [])]
+        rows = [[run["label"], name, *rate_cells(s := run["summaries"][world]), *(cell(s) for cell in extra)]
+                for run in group for world, name in WORLD_NAMES.items()]
+        rows += [[f"*{DISPLAY_NAMES[method]} (paper)*", "holonomic", *_paper_cells(values), *("-" for _ in extra)]
                  for method, values in PAPER_TABLES.get(humans, {}).items()]
-        tables.append(Table(f"{number}{humans} humans", HEADERS, rows, PAPER_NOTE))
+        headers = [*HEADERS, *(["collision: " + collisions.OBSTACLE_HEADER] if obstacles else []),
+                   *([collisions.WHO_HIT_WHOM_HEADER] if who else [])]
+        tables.append(Table(f"{number}{humans} humans", headers, rows, PAPER_NOTE))
     return tables
 
 

@@ -4,6 +4,7 @@ circle crossing are present."""
 
 from __future__ import annotations
 
+from mjcrowd.evaluation.report import collisions
 from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.tables import Table
 from mjcrowd.evaluation.statistics import format_rate
@@ -19,13 +20,19 @@ def scenario_table(runs: list[dict]) -> Table | None:
     """One row per scenario, policy and crowd size; None while every run is circle crossing."""
     if all(scenario_of(run) == DEFAULT_SCENARIO for run in runs):
         return None
-    headers = ["scenario", "policy", "humans",
-               *(f"{name}: {what}" for name in WORLD_NAMES.values() for what in ("success [95 %]", "collision"))]
+    obstacles = collisions.shows_obstacles((run["env_kwargs"], run["summaries"].values()) for run in runs)
+    who = collisions.shows_who_hit_whom(s for run in runs for s in run["summaries"].values())
+    what = ("success [95 %]", "collision", *([collisions.OBSTACLE_HEADER] if obstacles else []))
+    headers = ["scenario", "policy", "humans", *(f"{name}: {w}" for name in WORLD_NAMES.values() for w in what),
+               *([f"{WORLD_NAMES['mujoco']}: {collisions.WHO_HIT_WHOM_HEADER}"] if who else [])]
     rows = []
     for run in sorted(runs, key=scenario_of):
         cells = []
         for world in WORLD_NAMES:
             s = run["summaries"][world]
-            cells += [format_rate(s["success_rate"], s["episodes"]), f"{s['collision_rate']:.3f}"]
+            cells += [format_rate(s["success_rate"], s["episodes"]), f"{s['collision_rate']:.3f}",
+                      *([collisions.obstacle_cell(s)] if obstacles else [])]
+        if who:
+            cells.append(collisions.who_hit_whom_cell(run["summaries"]["mujoco"]))
         rows.append([scenario_of(run), run["label"], str(run["humans"]), *cells])
     return Table("Per scenario family", headers, rows)
