@@ -145,6 +145,9 @@ class ObstacleMap:
         self.capsules.flags.writeable = False
         self._a, self._b = self.capsules[:, 0:2], self.capsules[:, 2:4]
         self._r = self.capsules[:, 4]
+        # For _piece_clearance: the axes and their squared lengths, as _point_segment_distance computes them.
+        self._ab = self._b - self._a
+        self._length_sq = self._ab[:, 0] * self._ab[:, 0] + self._ab[:, 1] * self._ab[:, 1]
 
     def __len__(self) -> int:
         return len(self.capsules)
@@ -171,6 +174,12 @@ class ObstacleMap:
             return math.inf
         if len(path) < 2:
             return float(self.clearance(path).min())
+        if len(path) == 2:
+            return self._piece_clearance(path[0], path[1])
+        return self._polyline_clearance(path)
+
+    def _polyline_clearance(self, path: np.ndarray) -> float:
+        """``swept_clearance_path`` of two or more points, the general way."""
         a, b, r = self._a, self._b, self._r
         p, q = path[:-1], path[1:]  # (S, 2) pieces
         # Segment–segment distance: the smallest end-to-other-segment distance,
@@ -183,6 +192,31 @@ class ObstacleMap:
         side_p, side_q = _cross(ab, p[:, None] - a[None]), _cross(ab, q[:, None] - a[None])
         crossing = ((side_a * side_b < 0.0) & (side_p * side_q < 0.0)).any(axis=0)  # (K,)
         return float((np.where(crossing, 0.0, d) - r).min())
+
+    def _piece_clearance(self, p: np.ndarray, q: np.ndarray) -> float:
+        """``swept_clearance_path`` of the one piece p → q (the holonomic
+        world's step) with the same arithmetic, bit for bit, in a third of
+        the numpy calls: the piece's ends against every axis and every
+        axis's ends against the piece in one pass, and the crossing test
+        from the same offsets."""
+        k = len(self)
+        pq = q - p
+        points = np.concatenate([p[None], q[None], self._a, self._b])  # (2 + 2K, 2)
+        starts = np.concatenate([self._a, p[None]])  # K axes, then the piece
+        axes = np.concatenate([self._ab, pq[None]])
+        length_sq = np.append(self._length_sq, pq[0] * pq[0] + pq[1] * pq[1])
+        offset = points[:, None, :] - starts[None, :, :]  # (2 + 2K, K + 1, 2)
+        u = (offset[..., 0] * axes[:, 0] + offset[..., 1] * axes[:, 1]) / np.maximum(length_sq, 1e-300)
+        np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)
+        closest = offset - u[..., None] * axes
+        distance = np.hypot(closest[..., 0], closest[..., 1])
+        d = np.minimum(distance[:2, :k].min(axis=0), distance[2:, k].reshape(2, k).min(axis=0))
+        ends = offset[2:, k]  # a - p, then b - p
+        side_ends = pq[0] * ends[:, 1] - pq[1] * ends[:, 0]
+        piece = offset[:2, :k]  # p - a, then q - a
+        side_piece = self._ab[:, 0] * piece[..., 1] - self._ab[:, 1] * piece[..., 0]
+        crossing = (side_ends[:k] * side_ends[k:] < 0.0) & (side_piece[0] * side_piece[1] < 0.0)
+        return float((np.where(crossing, 0.0, d) - self._r).min())
 
     def ray_ranges(self, origin, directions: np.ndarray) -> np.ndarray:
         """(B,) distance along each unit direction (B, 2) from ``origin`` to the

@@ -27,6 +27,22 @@ def test_swept_check_catches_a_step_that_jumps_over_a_thin_wall():
     assert ObstacleMap(()).swept_clearance((0, 0), (1, 1)) == math.inf
 
 
+def test_one_piece_swept_check_is_the_polylines_bit_for_bit():
+    """The holonomic world's one-piece fast path gives what the general
+    polyline check gives on the same two points, bit for bit."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        capsules = rng.normal(size=(int(rng.integers(1, 9)), 5)) * 3
+        capsules[:, 4] = np.abs(capsules[:, 4]) * 0.1
+        pillars = rng.random(len(capsules)) < 0.3
+        capsules[pillars, 2:4] = capsules[pillars, 0:2]
+        obstacles = ObstacleMap.from_capsules(capsules)
+        for _ in range(10):
+            p = rng.normal(size=2) * 4
+            q = p + rng.normal(size=2) * rng.choice([0.0, 0.05, 0.3, 3.0])
+            assert obstacles.swept_clearance(p, q) == obstacles._polyline_clearance(np.stack([p, q]))
+
+
 def test_ray_ranges_are_exact_on_walls_and_pillars():
     walls = ObstacleMap((WALL, Circle((0.0, -3.0), 0.5)))
     directions = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [math.sqrt(0.5), math.sqrt(0.5)]])
