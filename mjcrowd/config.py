@@ -142,6 +142,14 @@ class SocialForceConfig:
     # (v_pref / τ = 2 m/s²), so walking is never clipped, and near what the
     # MuJoCo humans' servos deliver (300 N per axis on 70 kg: 4.3 m/s²).
     max_acceleration: float = 5.0
+    # Walking groups (a scenario's ``human_groups``; Moussaïd et al. 2010,
+    # PLoS ONE 5:e10047, as PySocialForce's ``group_coherence_force`` and
+    # ``group_repulsive_force``): m/s² towards the group's centre of mass
+    # while farther from it than (size − 1)/2 m, and m/s² away from a member
+    # whose centre is closer than ``group_repulsion_distance``. No gaze term.
+    group_coherence: float = 3.0
+    group_repulsion: float = 1.0
+    group_repulsion_distance: float = 0.55  # m, between centres
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):

@@ -37,6 +37,10 @@ class Scenario:
     # human's preferred velocity (slower walkers to overtake). None: neither.
     human_waypoints: np.ndarray | None = None  # (N, 2)
     human_speed_scale: np.ndarray | None = None  # (N,)
+    # Walking groups (friends, families) for crowds that model them (the
+    # social-force crowd): a label per human, humans with the same label
+    # >= 0 walk together, -1 walks alone. None: nobody is in a group.
+    human_groups: np.ndarray | None = None  # (N,) int
 
     def __post_init__(self) -> None:
         # A hand-made case fails here, naming the field, rather than as a NaN
@@ -71,6 +75,11 @@ class Scenario:
             scale = np.asarray(self.human_speed_scale)
             if scale.shape != (n,) or not (np.isfinite(scale).all() and (scale > 0).all()):
                 raise ValueError(f"scenario.human_speed_scale must be ({n},) positive factors, got {scale.tolist()}")
+        if self.human_groups is not None:
+            groups = np.asarray(self.human_groups)
+            if groups.shape != (n,) or not np.issubdtype(groups.dtype, np.integer) or (groups < -1).any():
+                raise ValueError(f"scenario.human_groups must be ({n},) integer labels (-1: alone), got "
+                                 f"{groups.tolist()}")
 
     @property
     def obstacle_map(self) -> ObstacleMap:

@@ -9,7 +9,8 @@ from mjcrowd.config import EnvConfig, SocialForceConfig
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
 from mjcrowd.humans.orca import preferred_velocity
-from mjcrowd.humans.social_force import SocialForceCrowd, interaction_force, keep_out_of_walls, wall_force
+from mjcrowd.humans.social_force import (
+    SocialForceCrowd, group_force, interaction_force, keep_out_of_walls, wall_force)
 from mjcrowd.scenarios import Scenario
 
 A, LAMBDA, GAMMA, N, N_PRIME = 5.1, 2.0, 0.35, 2.0, 3.0  # PySocialForce's defaults
@@ -131,6 +132,56 @@ def test_the_crowd_takes_the_scenarios_obstacles_at_reset():
     env.reset(seed=1000)
     np.testing.assert_array_equal(env.crowd.walls, env.scenario.obstacle_map.capsules)
     assert len(env.crowd.walls) == 2
+
+
+def test_group_forces_by_hand():
+    config = SocialForceConfig()
+    # Humans 0, 1, 2 in group 0, human 3 alone. Centre of mass (1, 0): human 0 at
+    # (-0.5, 0) is 1.5 m from it, beyond (3 - 1)/2 = 1 m, so pulled +x at 3 m/s²;
+    # humans 1 and 2, 0.4 m apart (< 0.55 m), push each other apart at 1 m/s²
+    # and are 0.78 m from the centre: no pull. The loner feels nothing.
+    positions = np.array([[-0.5, 0.0], [1.75, 0.2], [1.75, -0.2], [1.0, 0.0]])
+    forces = group_force(positions, [0, 0, 0, -1], config)
+    np.testing.assert_allclose(forces, [[3.0, 0.0], [0.0, 1.0], [0.0, -1.0], [0.0, 0.0]], atol=1e-12)
+    # A pair 3 m apart: each pulled towards the midpoint, 1.5 m away (> 0.5 m).
+    np.testing.assert_allclose(group_force(np.array([[0.0, 0.0], [0.0, 3.0]]), [4, 4], config),
+                               [[0.0, 3.0], [0.0, -3.0]], atol=1e-12)
+    assert not group_force(positions, [-1, -1, -1, -1], config).any()
+
+
+def _pair_walk(groups, steps=60):
+    """Two humans 2.4 m apart side by side, walking to goals 2.4 m apart; a
+    third crosses between them. Their largest separation."""
+    scenario = Scenario(seed=0, robot_start=np.array([20.0, 20.0]), robot_goal=np.array([20.0, 24.0]),
+                        robot_heading=0.0, human_starts=np.array([[-1.2, -4.0], [1.2, -4.0], [-4.0, 0.0]]),
+                        human_goals=np.array([[-1.2, 4.0], [1.2, 4.0], [4.0, 0.0]]), human_groups=groups)
+    crowd = _crowd(3)
+    crowd.reset(scenario, np.random.default_rng(0))
+    path = _walk(crowd, scenario.human_starts.copy(), scenario.human_goals, FAR, steps)
+    return np.hypot(*(path[:, 0] - path[:, 1]).T)
+
+
+def test_a_walking_group_keeps_together_and_nobody_is_grouped_by_default():
+    alone, together = _pair_walk(None), _pair_walk(np.array([0, 0, -1]))
+    # Apart they keep their 2.4 m; together they close to within (2 - 1)/2 m of their
+    # midpoint, about 1 m apart, and keep near it (the pull switches on and off there).
+    assert alone.min() > 2.3
+    assert together[20:].mean() < 1.2 and together[20:].max() < 1.6 and together.min() > 0.6
+    np.testing.assert_array_equal(_pair_walk(np.array([0, 1, 2])), alone)  # groups of one: no group force
+    with pytest.raises(ValueError, match="human_groups"):
+        Scenario(seed=0, robot_start=np.zeros(2), robot_goal=np.ones(2), robot_heading=0.0,
+                 human_starts=np.zeros((2, 2)), human_goals=np.ones((2, 2)), human_groups=np.array([0.5, 1.0]))
+
+
+def test_slower_walkers_of_a_scenario_walk_slower():
+    scenario = Scenario(seed=0, robot_start=np.zeros(2), robot_goal=np.ones(2), robot_heading=0.0,
+                        human_starts=np.array([[0.0, 0.0], [0.0, 5.0]]),
+                        human_goals=np.array([[20.0, 0.0], [20.0, 5.0]]), human_speed_scale=np.array([1.0, 0.5]))
+    crowd = _crowd(2)
+    crowd.reset(scenario, np.random.default_rng(0))
+    path = _walk(crowd, scenario.human_starts.copy(), scenario.human_goals, FAR, 40)
+    speeds = np.hypot(*(path[-1] - path[-2]).T) / 0.25
+    np.testing.assert_allclose(speeds, [1.0, 0.5], atol=1e-6)
 
 
 def _crowd(n=1, robot_radius=0.3, **kwargs):

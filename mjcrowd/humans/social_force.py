@@ -28,6 +28,17 @@ the speed to ``max_speed_factor · v_pref``; one explicit Euler step
   the world: the benchmark disc (``robot_body_radius``) in the kinematic
   worlds, the chassis's circumscribed disc (``RobotSpec.footprint_radius``)
   in a physical world.
+- **Groups** (off unless the scenario has ``human_groups``; Moussaïd et
+  al. 2010, PLoS ONE 5:e10047, the "paper version" of PySocialForce's
+  group forces and its defaults): a member is pulled towards its group's
+  centre of mass with ``group_coherence`` (m/s², along the unit vector)
+  while it is farther from it than (size − 1)/2 m, and pushed with
+  ``group_repulsion`` along the unit vector away from each member whose
+  centre is closer than ``group_repulsion_distance``. The gaze term
+  (turning the head towards the group) is left out: these humans have no
+  head to turn, and their desired direction is their route's.
+- **Slower walkers.** A scenario's ``human_speed_scale`` scales each
+  human's v_pref and top speed, as it does ORCA's.
 - **The goal.** v⁰ is ORCA's preferred velocity (``orca.preferred_velocity``,
   capped at v_pref), so these humans do at the end what ORCA's do in every
   scenario: slow down within 1 m of the goal and stay there, still pushed
@@ -201,6 +212,31 @@ class Walls:
         return zv
 
 
+def group_force(positions: np.ndarray, groups, config: SocialForceConfig) -> np.ndarray:
+    """Moussaïd et al. (2010)'s cohesion and in-group repulsion on each
+    human (N, 2); ``groups`` (N,) labels, -1 alone (see the module docstring)."""
+    groups = np.asarray(groups)
+    together = (groups[:, None] == groups[None, :]) & (groups[:, None] >= 0)
+    np.fill_diagonal(together, False)
+    return _real(_group_force(_complex(positions), together, config))
+
+
+def _group_force(z: np.ndarray, together: np.ndarray, config: SocialForceConfig) -> np.ndarray:
+    """``group_force`` on complex positions; ``together`` (N, N) bool: i and
+    k in one group, i != k."""
+    others = together.sum(axis=1)
+    size = others + 1.0
+    centre = (z + together @ z) / size  # each member's group's centre of mass, itself included
+    to_centre = centre - z
+    distance = np.abs(to_centre)
+    pull = (others > 0) & (distance > (size - 1.0) / 2.0)
+    force = np.where(pull, config.group_coherence * to_centre / np.maximum(distance, _TINY), 0.0)
+    away = z[:, None] - z[None, :]  # (N, N): from k to i
+    apart = np.abs(away)
+    push = together & (apart < config.group_repulsion_distance) & (apart > _TINY)
+    return force + config.group_repulsion * np.where(push, away / np.maximum(apart, _TINY), 0.0).sum(axis=1)
+
+
 def wall_force(positions: np.ndarray, radius: float, walls, config: SocialForceConfig) -> np.ndarray:
     """Σ_w A_w exp(−(d_iw − r) / σ) n_iw (Helbing & Molnár 1995) from walls
     (capsules (K, 5), or segments (K, 4) of no thickness), each from its
@@ -263,13 +299,19 @@ class SocialForceCrowd(Crowd):
         self.tick_dt = float(tick_dt)
         self._fixed_walls = walls
         self._set_walls(walls)
-        self.max_speed = config.max_speed_factor * self.v_pref
+        self._set_speeds(None)
+        self._together = None  # (N, N) bool where the scenario has walking groups
         # The bodies that push: the humans first, the robot last.
         self._radii = np.append(np.full(n_humans, self.human_radius), self.robot_radius)
         self._reach_radii = self.human_radius + self._radii
         self._others = np.zeros(n_humans + 1, dtype=complex)  # positions of the bodies that push
         self._others_velocity = np.zeros(n_humans + 1, dtype=complex)
         self._tick_velocity = np.zeros((n_humans, 2))  # the model's velocities in a physical world
+
+    def _set_speeds(self, scale) -> None:
+        """Each human's v_pref and top speed (a scenario's ``human_speed_scale``)."""
+        self._v_pref = np.full(self.n_humans, self.v_pref) * (1.0 if scale is None else np.asarray(scale, float))
+        self.max_speed = self.config.max_speed_factor * self._v_pref
 
     def _set_walls(self, walls: np.ndarray) -> None:
         self.walls = walls  # the fixed walls and, after reset, the scenario's obstacles
@@ -280,6 +322,13 @@ class SocialForceCrowd(Crowd):
         walls = np.vstack((self._fixed_walls, obstacles)) if len(obstacles) else self._fixed_walls
         if not np.array_equal(walls, self.walls):
             self._set_walls(walls)
+        self._set_speeds(None if scenario is None else scenario.human_speed_scale)
+        groups = None if scenario is None else scenario.human_groups
+        self._together = None
+        if groups is not None and (np.bincount(np.asarray(groups) + 1)[1:] > 1).any():
+            groups = np.asarray(groups)
+            self._together = (groups[:, None] == groups[None, :]) & (groups[:, None] >= 0)
+            np.fill_diagonal(self._together, False)
         self._tick_velocity = np.zeros((self.n_humans, 2))  # every body starts at rest
 
     def _desired(self, z: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -287,7 +336,7 @@ class SocialForceCrowd(Crowd):
         # length beyond 1 m; then at most v_pref.
         offset = goals - z
         length = np.abs(offset)
-        return offset * (np.minimum(np.minimum(length, 1.0), self.v_pref) / np.maximum(length, _TINY))
+        return offset * (np.minimum(np.minimum(length, 1.0), self._v_pref) / np.maximum(length, _TINY))
 
     def desired_velocities(self, human_pos: np.ndarray, human_goals: np.ndarray) -> np.ndarray:
         """v⁰: ORCA's preferred velocity towards the goal, at most v_pref, (N, 2)."""
@@ -303,6 +352,8 @@ class SocialForceCrowd(Crowd):
                  + _interaction(z, zv, others, others_velocity, self._reach_radii, config))
         if len(self._walls):
             total = total + self._walls.force(z, self.human_radius, config)
+        if self._together is not None:
+            total = total + _group_force(z, self._together, config)
         return _limit(total, config.max_acceleration)
 
     def accelerations(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
@@ -331,5 +382,5 @@ class SocialForceCrowd(Crowd):
         return self._tick_velocity.copy()
 
 
-__all__ = ["NO_WALLS", "SocialForceCrowd", "Walls", "as_capsules", "desired_force", "interaction_force",
+__all__ = ["NO_WALLS", "SocialForceCrowd", "Walls", "as_capsules", "desired_force", "group_force", "interaction_force",
            "keep_out_of_walls", "wall_force"]
