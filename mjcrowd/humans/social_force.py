@@ -8,7 +8,8 @@ PySocialForce, ``default.toml``) uses and with its defaults
 
     a_i = (v⁰_i − v_i) / τ                       driven to its goal
         + Σ_j f_ij                                 repelled by the other humans and the robot
-        + Σ_w A_w exp(−(d_iw − r_i) / σ) n_iw      repelled by each wall segment w
+        + Σ_w A_w exp(−(d_iw − r_i − r_w) / σ) n_iw  repelled by each wall w (its axis d_iw away)
+        [+ the group terms, where the scenario has groups]
 
     f_ij = A [−exp(−d/B − (n′Bθ)²) t̂ − sign(θ) exp(−d/B − (nBθ)²) n̂]
 
