@@ -85,6 +85,22 @@ def test_obstacle_clearance_from_segments():
     # The robot stands at the origin: 2 m below the first wall, its body 1.7 m clear.
     m = _standing_robot_and_walker([4.6, 3.6], obstacles=wall)
     assert m["obstacle_clearance"] == pytest.approx(1.7)
+    # As capsules: the first wall 0.2 m thick (r 0.1), its surface 1.6 m from the body.
+    capsules = np.column_stack((wall, [0.1, 0.0]))
+    assert _standing_robot_and_walker([4.6, 3.6], obstacles=capsules)["obstacle_clearance"] == pytest.approx(1.6)
+
+
+def test_evaluated_episodes_record_the_clearance_of_the_familys_walls():
+    from mjcrowd.env import CrowdNavEnv
+    from mjcrowd.evaluation.rollout import run_episode
+    from mjcrowd.policies import make_policy
+
+    env = CrowdNavEnv(scenario="corridor")
+    record = run_episode(env, make_policy("straight"), 1000)
+    walls = env.scenario.obstacle_map
+    clearance = record.social["obstacle_clearance"]
+    assert clearance is not None and 0.0 < clearance < walls.clearance(env.scenario.robot_start)[0]
+    assert run_episode(CrowdNavEnv(), make_policy("straight"), 1000).social["obstacle_clearance"] is None
 
 
 def test_who_hit_whom_from_relative_velocity():

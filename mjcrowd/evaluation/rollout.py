@@ -77,7 +77,8 @@ def run_episode(env, policy: Policy, seed: int, case: int = 0, trajectory: list 
         tracking=tracking.summary() if tracking is not None else None,
         perception=info.get("perception"),
         collision_with=info.get("collision_with"),
-        social=episode_social_metrics(states, env.unwrapped.scenario.robot_goal, env.unwrapped.config.dt),
+        social=episode_social_metrics(states, env.unwrapped.scenario.robot_goal, env.unwrapped.config.dt,
+                                      env.unwrapped.scenario.obstacle_map.capsules),
         who_hit_whom=hits,
     )
 

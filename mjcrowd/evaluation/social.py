@@ -79,12 +79,17 @@ def social_metrics(robot_xy, robot_v, robot_heading, robot_radius: float, human_
     """The episode's ``SOCIAL_METRICS`` from its states 0..T: robot positions
     (T+1, 2), velocities (T+1, 2), headings (T+1,); humans (T+1, N, 2) twice,
     radii (N,); the robot's goal (2,); dt the control step (s); ``obstacles``
-    wall segments (K, 4) (none: clearance None)."""
+    the walls as capsules (K, 5) x1, y1, x2, y2, r (``ObstacleMap.capsules``:
+    the gap is to their surface) or segments (K, 4) of no thickness (none:
+    clearance None)."""
     robot_xy, robot_v = np.asarray(robot_xy, float), np.asarray(robot_v, float)
     heading = np.asarray(robot_heading, float)
     human_xy, human_v = np.asarray(human_xy, float), np.asarray(human_v, float)
     radii = np.asarray(human_radii, float)
-    obstacles = np.asarray(obstacles, float).reshape(-1, 4)
+    obstacles = np.asarray(obstacles, float)
+    obstacles = np.zeros((0, 5)) if obstacles.size == 0 else obstacles.reshape(-1, obstacles.shape[-1])
+    if obstacles.shape[1] == 4:
+        obstacles = np.column_stack((obstacles, np.zeros(len(obstacles))))
     steps = len(robot_xy) - 1
     if steps < 1:
         raise ValueError("social metrics need at least one step")
@@ -99,7 +104,8 @@ def social_metrics(robot_xy, robot_v, robot_heading, robot_radius: float, human_
     still = (speed < STILL_SPEED) & (turns / dt < STILL_TURN_RATE)
     clearance = None
     if len(obstacles):
-        clearance = float((segment_distances(robot_xy[1:], obstacles) - robot_radius).min())
+        surface = segment_distances(robot_xy[1:], obstacles[:, :4]) - obstacles[None, :, 4]
+        clearance = float((surface - robot_radius).min())
     return {
         "personal_space_compliance": float(np.mean(gaps >= INTIMATE)),
         "intimate_fraction": float(np.mean(gaps < INTIMATE)),
