@@ -119,7 +119,8 @@ def test_mujoco_wall_stops_the_robot_by_contact():
 def test_no_obstacles_means_no_obstacle_entries_and_no_collisions_with_them():
     env = CrowdNavEnv()
     observation, info = env.reset(seed=1000)
-    assert "obstacles" not in observation and "obstacles" not in env.observation_space.spaces
+    assert observation["obstacles"].shape == (0, 5) and observation["obstacles_mask"].shape == (0,)
+    assert env.observation_space["obstacles"].shape == (0, 5) and env.observation_space.contains(observation)
     assert info["obstacle_gap"] == math.inf and info["collision_with"] is None
     env.close()
 

@@ -69,8 +69,8 @@ class CrowdNavEnv(gym.Env):
       they are exact, undelayed, with or without perception;
     - ``obstacles_mask``: (K,) bool, True where a row holds an obstacle. K is
       the scenario family's number of capsules (``mjcrowd.scenes.obstacle_slots``).
-      Both entries exist only where K > 0: CrowdNav's families have none,
-      and their observations are exactly what they were.
+      Both entries are always there: in CrowdNav's families K = 0, so they
+      are empty, (0, 5) and (0,), and every other entry is what it was.
     A history vector is [P_{t-1}x, P_{t-1}y, V_t x, V_t y, r, P_t x, P_t y]
     (paper eq. 3); H = ``history_len`` (3 in the paper, 1 for SACGNN). Before
     H steps have passed the missing vectors repeat the start state at rest.
@@ -175,9 +175,9 @@ class CrowdNavEnv(gym.Env):
             }
         )
         self._obstacle_slots = k = obstacle_slots(config)
-        if k:  # only where there are walls: CrowdNav's observations stay what they were, byte for byte
-            self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
-            self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
+        # Always there (0 rows in CrowdNav's families), so a policy reads walls the same way everywhere.
+        self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
+        self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
         self.world = make_world(config.world, config)
         self.crowd = make_crowd(config)
         if has_tick_hook(self.crowd):
@@ -347,10 +347,7 @@ class CrowdNavEnv(gym.Env):
         }
 
     def _observation(self) -> dict[str, np.ndarray]:
-        observation = {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy()}
-        if self._obstacle_slots:
-            observation["obstacles"] = self._obstacles.copy()
-            observation["obstacles_mask"] = self._obstacles_mask.copy()
-        return observation
+        return {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy(),
+                "obstacles": self._obstacles.copy(), "obstacles_mask": self._obstacles_mask.copy()}
 
 
