@@ -74,6 +74,9 @@ def test_point_tracker_commands_are_the_references_bit_for_bit(name):
         want = reference.command(pose, twist, target, ref, speed)
         assert got == want and all(type(value) is float for value in got), (k, got, want)
         assert fast.direction == reference.direction and fast.last_command == reference.last_command
+        # The loop state too: a 1-ulp integral can hide under a large command for a while.
+        assert (fast._distance_integral, fast._heading_integral) == (
+            reference._distance_integral, reference._heading_integral), k
         stops += ref is None and math.dist(pose[:2], target) <= config.goal_tolerance
         reversing += reference.direction < 0
     # Not vacuous: the stop and both directions were exercised.

@@ -21,7 +21,6 @@ from typing import Sequence
 
 import numpy as np
 
-from mjcrowd.geometry import wrap_angle
 from mjcrowd.robots.scout_mini import constants as scout
 
 MIN_CONTROL_RATE_HZ = 50.0  # below this the (v, ω) loop cannot hold the slip
@@ -42,11 +41,6 @@ def _check_finite(name: str, value: float, *, positive: bool = False) -> None:
 
 def _clip(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
-
-
-def _slew(target: float, previous: float, max_step: float) -> float:
-    """Move from previous towards target by at most max_step."""
-    return previous + _clip(target - previous, max_step)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -199,10 +193,38 @@ class PointTracker:
     robot slows while misaligned and turns in place for a point abeam. Both
     derivative terms act on the measured twist (not the error), so a new
     target every 0.25 s gives no derivative kick.
+
+    ``command`` runs 25 times per 0.25 s env step on the unicycle and MuJoCo
+    rungs, so it is one straight-line function over Python floats: the clips,
+    the slew limits, the PIDs and the direction choice written out inline,
+    the config's numbers read once here (the config is frozen). The
+    arithmetic is the plain version's, op for op (tests/unicycle_reference.py
+    keeps that version; tests/test_unicycle_fast.py compares them bit for bit).
+    A clip to ±L is ``v if v < L else L``, then ``v if v > -L else -L``:
+    what ``max(-L, min(L, v))`` returns, signed zeros and NaN included.
     """
 
     def __init__(self, config: TrackingConfig = TrackingConfig()) -> None:
         self.config = config
+        dt = config.dt
+        distance, heading = config.distance, config.heading
+        # The per-call numbers, in command()'s order of use.
+        self._constants = (
+            config.goal_tolerance,
+            config.allow_reverse,
+            math.pi / 2 + config.reverse_hysteresis,
+            config.v_max,
+            config.omega_max,
+            2.0 * config.accel_max,
+            config.heading_gate_power,
+            config.turn_in_place_above,
+            config.heading_radius,
+            (distance.kp, distance.ki, distance.kd, distance.integral_limit),
+            (heading.kp, heading.ki, heading.kd, heading.integral_limit),
+            dt,
+            config.accel_max * dt,  # the slew limits per tick
+            config.angular_accel_max * dt,
+        )
         self.reset()
 
     def reset(self, command: tuple[float, float] = (0.0, 0.0)) -> None:
@@ -240,85 +262,95 @@ class PointTracker:
         ``speed_feedforward`` that way's speed; the distance PID closes the
         along-track error to the reference on top of the feedforward.
         """
-        cfg = self.config
+        (goal_tolerance, allow_reverse, switch_above, v_max, omega_max, twice_accel_max, gate_power,
+         turn_in_place_above, heading_radius, distance_gains, heading_gains, dt, v_step, omega_step) = self._constants
+        pi, tau = math.pi, math.tau  # wrap_angle's numbers (math.tau == 2.0 * math.pi)
         x, y, yaw = pose
         v_measured, omega_measured = twist
         dx, dy = target[0] - x, target[1] - y
         distance = math.hypot(dx, dy)
-        if distance <= cfg.goal_tolerance and reference is None:
+        if distance <= goal_tolerance and reference is None:
             self._distance_integral = self._heading_integral = 0.0
-            return self._limit(0.0, 0.0)
-
-        heading_error = wrap_angle(math.atan2(dy, dx) - yaw)
-        direction = self._choose_direction(heading_error)
-        if direction < 0:  # steer the rear towards the point
-            heading_error = wrap_angle(heading_error + math.pi)
-        if reference is None:
-            along_track = distance * math.cos(heading_error)
-            speed = _clip(self._distance_pid(along_track, direction * v_measured), cfg.v_max)
-            # The fastest speed from which the robot can still stop at the point.
-            speed = min(speed, math.sqrt(2.0 * cfg.accel_max * max(along_track, 0.0)))
+            v = omega = 0.0
         else:
-            # Along-track error to the moving reference (negative: ahead of it).
-            lag = direction * ((reference[0] - x) * math.cos(yaw) + (reference[1] - y) * math.sin(yaw))
-            # The derivative term would brake the feedforward: damp only the
-            # speed difference from it.
-            v_relative = direction * v_measured - speed_feedforward
-            speed = _clip(speed_feedforward + self._distance_pid(lag, v_relative), cfg.v_max)
-        # Slow down while misaligned, so a point to the side is reached by
-        # turning first rather than by a wide arc through the crowd.
-        speed *= max(math.cos(heading_error), 0.0) ** cfg.heading_gate_power
-        if cfg.turn_in_place_above is not None and abs(heading_error) > cfg.turn_in_place_above:
-            speed = 0.0
-        if distance < cfg.heading_radius:
-            omega = 0.0
-        else:
-            omega = self._heading_pid(heading_error, omega_measured)
-        return self._limit(direction * speed, omega)
+            heading_error = (math.atan2(dy, dx) - yaw + pi) % tau - pi  # wrap_angle
+            # The drive direction: reverse to a point behind, with hysteresis
+            # (switch only once clearly on the other side).
+            if not allow_reverse:
+                direction = self._direction = 1
+            else:
+                direction = self._direction
+                if direction == 0:
+                    direction = self._direction = -1 if abs(heading_error) > pi / 2 else 1
+                else:
+                    forward_error = heading_error if direction > 0 else (heading_error + pi + pi) % tau - pi
+                    if abs(forward_error) > switch_above:
+                        direction = self._direction = -direction
+            if direction < 0:  # steer the rear towards the point
+                heading_error = (heading_error + pi + pi) % tau - pi
 
-    def _choose_direction(self, heading_error: float) -> int:
-        if not self.config.allow_reverse:
-            self._direction = 1
-            return 1
-        behind = abs(heading_error) > math.pi / 2
-        if self._direction == 0:
-            self._direction = -1 if behind else 1
-        else:
-            # Hysteresis: only switch once clearly on the other side.
-            margin = self.config.reverse_hysteresis
-            forward_error = heading_error if self._direction > 0 else wrap_angle(heading_error + math.pi)
-            if abs(forward_error) > math.pi / 2 + margin:
-                self._direction = -self._direction
-        return self._direction
+            # Distance PID on the along-track error (point mode) or the lag
+            # behind the moving reference (trajectory mode; negative: ahead).
+            kp, ki, kd, integral_limit = distance_gains
+            if reference is None:
+                along_track = distance * math.cos(heading_error)
+                error, speed_measured = along_track, direction * v_measured
+            else:
+                error = direction * ((reference[0] - x) * math.cos(yaw) + (reference[1] - y) * math.sin(yaw))
+                # The derivative term would brake the feedforward: damp only
+                # the speed difference from it.
+                speed_measured = direction * v_measured - speed_feedforward
+            if not allow_reverse:
+                error = 0.0 if 0.0 > error else error
+            integral = self._distance_integral
+            raw = kp * error + integral - kd * speed_measured
+            if abs(raw) < v_max:  # anti-windup: integrate only while unsaturated
+                integral = integral + ki * error * dt
+                integral = integral if integral < integral_limit else integral_limit
+                self._distance_integral = integral if integral > -integral_limit else -integral_limit
+            if reference is None:
+                speed = raw if raw < v_max else v_max
+                speed = speed if speed > -v_max else -v_max
+                # The fastest speed from which the robot can still stop at the point.
+                stopping = math.sqrt(twice_accel_max * (0.0 if 0.0 > along_track else along_track))
+                speed = stopping if stopping < speed else speed
+            else:
+                speed = speed_feedforward + raw
+                speed = speed if speed < v_max else v_max
+                speed = speed if speed > -v_max else -v_max
+            # Slow down while misaligned, so a point to the side is reached by
+            # turning first rather than by a wide arc through the crowd.
+            gate = math.cos(heading_error)
+            speed *= (0.0 if 0.0 > gate else gate) ** gate_power
+            if turn_in_place_above is not None and abs(heading_error) > turn_in_place_above:
+                speed = 0.0
+            v = direction * speed
 
-    def _distance_pid(self, error: float, speed_measured: float) -> float:
-        gains, cfg = self.config.distance, self.config
-        if not self.config.allow_reverse:
-            error = max(error, 0.0)
-        raw = gains.kp * error + self._distance_integral - gains.kd * speed_measured
-        if abs(raw) < cfg.v_max:  # anti-windup: integrate only while unsaturated
-            self._distance_integral = _clip(
-                self._distance_integral + gains.ki * error * cfg.dt, gains.integral_limit
-            )
-        return raw
+            if distance < heading_radius:
+                omega = 0.0
+            else:  # heading PID
+                kp, ki, kd, integral_limit = heading_gains
+                integral = self._heading_integral
+                omega = kp * heading_error + integral - kd * omega_measured
+                if abs(omega) < omega_max:
+                    integral = integral + ki * heading_error * dt
+                    integral = integral if integral < integral_limit else integral_limit
+                    self._heading_integral = integral if integral > -integral_limit else -integral_limit
 
-    def _heading_pid(self, error: float, omega_measured: float) -> float:
-        gains, cfg = self.config.heading, self.config
-        raw = gains.kp * error + self._heading_integral - gains.kd * omega_measured
-        if abs(raw) < cfg.omega_max:
-            self._heading_integral = _clip(
-                self._heading_integral + gains.ki * error * cfg.dt, gains.integral_limit
-            )
-        return raw
-
-    def _limit(self, v: float, omega: float) -> tuple[float, float]:
-        """Clip to the speed limits, then to the acceleration limits."""
-        cfg = self.config
+        # Clip to the speed limits, then slew within the acceleration limits.
         v_previous, omega_previous = self._command
-        v = _slew(_clip(v, cfg.v_max), v_previous, cfg.accel_max * cfg.dt)
-        omega = _slew(_clip(omega, cfg.omega_max), omega_previous, cfg.angular_accel_max * cfg.dt)
-        self._command = (v, omega)
-        return self._command
+        v = v if v < v_max else v_max
+        v = v if v > -v_max else -v_max
+        step = v - v_previous
+        step = step if step < v_step else v_step
+        v = v_previous + (step if step > -v_step else -v_step)
+        omega = omega if omega < omega_max else omega_max
+        omega = omega if omega > -omega_max else -omega_max
+        step = omega - omega_previous
+        step = step if step < omega_step else omega_step
+        omega = omega_previous + (step if step > -omega_step else -omega_step)
+        self._command = command = (v, omega)
+        return command
 
 
 def skid_steer_wheel_speeds(v: float, omega: float, drive: SkidSteer = SkidSteer()) -> np.ndarray:
