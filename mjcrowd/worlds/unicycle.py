@@ -117,39 +117,25 @@ class UnicycleWorld(World):
                 f"human_velocities must have shape {s.human_positions.shape}, got {human_velocities.shape}"
             )
 
-        x, y, theta = self._pose
-        v, omega = self._twist
         ticks, delay = self.control_ticks, self.delay_ticks
+        # Row k of the trace: the pose after tick k, the twist during it,
+        # flat (x, y, θ, v, ω, x, ...): one array at the end, not one per row.
+        pose, twist = self._pose, self._twist
+        rows = [*pose, *twist]
         # The point's line starts where the robot is when the point reaches
         # the tracking layer: at tick 0 without delay, at tick k with an
         # actuation delay of k ticks, the previous point's segment running
         # until then (mjcrowd.worlds.delay; None before the first: hold still).
-        segment = self._carried
-        command, h = self.tracker.command, self.tick_dt
-        cos, sin = math.cos, math.sin
-        rows = [(x, y, theta, v, omega)]  # row k: pose after tick k, twist during it
-        for tick in range(1, ticks + 1):
-            if tick == delay + 1:  # the new point arrives
-                references, speed = line_references((x, y), target, ticks, self.dt, self._feedforward)
-                segment = (target, references, speed, delay)
-            if segment is None:  # no command yet: the base stands
-                rows.append((x, y, theta, v, omega))
-                continue
-            tracked, references, speed, offset = segment
-            # The ideal base: the commanded twist is the measured twist.
-            v, omega = command((x, y, theta), (v, omega), tracked, references[tick - offset - 1], speed)
-            half = 0.5 * omega * h
-            chord = v * h * (sin(half) / half if half else 1.0)
-            x += chord * cos(theta + half)
-            y += chord * sin(theta + half)
-            theta += omega * h
-            rows.append((x, y, theta, v, omega))
-        theta = _bounded(theta)
-        self._pose, self._twist = (x, y, theta), (v, omega)
+        if delay:
+            pose, twist = self._drive(rows, pose, twist, self._carried, 1, delay)
+        references, speed = line_references(pose[:2], target, ticks, self.dt, self._feedforward)
+        segment = (target, references, speed, delay)
+        (x, y, theta), twist = self._drive(rows, pose, twist, segment, delay + 1, ticks)
+        self._pose, self._twist = (x, y, _bounded(theta)), twist
         if delay:  # the rest of this point's line runs in the next step's first ticks
             self._carried = (target, references, speed, delay - ticks)
         self._previous_target, self._target = self._target, target
-        self._trace = trace = np.array(rows)
+        self._trace = trace = np.fromiter(rows, float, len(rows)).reshape(ticks + 1, 5)
 
         # Humans at every tick: the holonomic world's constant-velocity step,
         # sampled; the last row is its end position bit for bit.
@@ -169,6 +155,31 @@ class UnicycleWorld(World):
         obstacle_gap = (self._obstacles.swept_clearance_path(trace[:, :2]) - self._robot_radius
                         if len(self._obstacles) else math.inf)
         return StepReport(min_gap=min_centre - self._reach, obstacle_gap=obstacle_gap)
+
+    def _drive(self, rows: list, pose: tuple, twist: tuple, segment: tuple | None, first: int,
+               last: int) -> tuple[tuple, tuple]:
+        """Ticks ``first`` to ``last`` of the step on ``segment`` (the tracked
+        point, its references, speed and first tick; None: the base stands):
+        appends each tick's row to ``rows``, returns the pose and twist after.
+        The tight loop of the rung: locals only, one tracker call per tick."""
+        if segment is None:
+            rows += (*pose, *twist) * (last - first + 1)
+            return pose, twist
+        tracked, references, speed, offset = segment
+        command, h = self.tracker.command, self.tick_dt
+        cos, sin = math.cos, math.sin
+        x, y, theta = pose
+        v, omega = twist
+        for reference in references[first - offset - 1:last - offset]:
+            # The ideal base: the commanded twist is the measured twist.
+            v, omega = command((x, y, theta), (v, omega), tracked, reference, speed)
+            half = 0.5 * omega * h
+            chord = v * h * (sin(half) / half if half else 1.0)
+            x += chord * cos(theta + half)
+            y += chord * sin(theta + half)
+            theta += omega * h
+            rows += (x, y, theta, v, omega)
+        return (x, y, theta), (v, omega)
 
     @property
     def state(self) -> WorldState:
