@@ -79,8 +79,9 @@ class UnicycleWorld(World):
         self._human_radius = float(config.human.radius)
         # EnvConfig.footprint_shape: the robot's shape instead of its disc (mjcrowd.worlds.shape_gap).
         self._shape = robot_shape(config) if config.footprint_shape else None
-        # Fraction of the step done after each tick; exactly 1.0 at the end.
-        self._fractions = np.arange(self.control_ticks + 1) / self.control_ticks
+        # Fraction of the step done after each tick; exactly 1.0 at the end
+        # (shaped to scale the humans' (N, 2) step).
+        self._fractions = (np.arange(self.control_ticks + 1) / self.control_ticks)[:, None, None]
         self._trace: np.ndarray | None = None
         self._state: WorldState | None = None
         # Ladder +delay: whole ticks, and the previous point's segment still to run.
@@ -140,7 +141,7 @@ class UnicycleWorld(World):
         # Humans at every tick: the holonomic world's constant-velocity step,
         # sampled; the last row is its end position bit for bit.
         human_step = human_velocities * self.dt
-        humans = s.human_positions + self._fractions[:, None, None] * human_step  # (ticks + 1, N, 2)
+        humans = s.human_positions + self._fractions * human_step  # (ticks + 1, N, 2)
         if self._shape is not None:
             self._steps += 1
             self._state = self._make_state(human_velocities, s.human_positions + human_step)
@@ -148,7 +149,7 @@ class UnicycleWorld(World):
         relative = humans - trace[:, None, :2]
         n = len(human_velocities)
         centre = closest_approach(relative[:-1].reshape(-1, 2), relative[1:].reshape(-1, 2))
-        min_centre = centre.reshape(self.control_ticks, n).min(axis=0)
+        min_centre = np.minimum.reduce(centre.reshape(self.control_ticks, n))  # over the ticks
 
         self._steps += 1
         self._state = self._make_state(human_velocities, s.human_positions + human_step)
