@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -38,7 +39,15 @@ CONFIGS = {
     "integrals": WITH_INTEGRALS,
     "kobuki-integrals": dataclasses.replace(kobuki_tracking(), distance=WITH_INTEGRALS.distance,
                                             heading=WITH_INTEGRALS.heading),
+    # No integral term and a zero clamp: the one case where the update still runs (a -0.0 can appear).
+    "zero-limits": dataclasses.replace(SCOUT, distance=PidGains(kp=4.0, kd=0.1, integral_limit=0.0),
+                                       heading=PidGains(kp=8.0, kd=0.1, integral_limit=0.0)),
 }
+
+
+def _bits(*values: float) -> bytes:
+    """The floats' IEEE bytes: unlike ==, tells -0.0 from 0.0."""
+    return struct.pack(f"{len(values)}d", *values)
 
 
 def _random_calls(rng: np.random.Generator, calls: int):
@@ -72,10 +81,10 @@ def test_point_tracker_commands_are_the_references_bit_for_bit(name):
             fast.reset(twist), reference.reset(twist)
         got = fast.command(pose, twist, target, ref, speed)
         want = reference.command(pose, twist, target, ref, speed)
-        assert got == want and all(type(value) is float for value in got), (k, got, want)
-        assert fast.direction == reference.direction and fast.last_command == reference.last_command
+        assert _bits(*got) == _bits(*want) and all(type(value) is float for value in got), (k, got, want)
+        assert fast.direction == reference.direction and _bits(*fast.last_command) == _bits(*want)
         # The loop state too: a 1-ulp integral can hide under a large command for a while.
-        assert (fast._distance_integral, fast._heading_integral) == (
+        assert _bits(fast._distance_integral, fast._heading_integral) == _bits(
             reference._distance_integral, reference._heading_integral), k
         stops += ref is None and math.dist(pose[:2], target) <= config.goal_tolerance
         reversing += reference.direction < 0
@@ -90,8 +99,9 @@ def test_point_tracker_takes_numpy_inputs_as_before():
     for _ in range(500):
         pose, twist, target = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2)
         ref = rng.uniform(-3, 3, 2)
-        assert fast.command(pose, twist, target) == reference.command(pose, twist, target)
-        assert fast.command(pose, twist, target, ref, 0.7) == reference.command(pose, twist, target, ref, 0.7)
+        assert _bits(*fast.command(pose, twist, target)) == _bits(*reference.command(pose, twist, target))
+        assert _bits(*fast.command(pose, twist, target, ref, 0.7)) == _bits(
+            *reference.command(pose, twist, target, ref, 0.7))
 
 
 def _next_points(rng: np.random.Generator, start: np.ndarray, steps: int) -> list[tuple[float, float]]:
@@ -124,9 +134,9 @@ def test_unicycle_world_trajectories_are_the_references_bit_for_bit(robot, delay
         for point in _next_points(rng, start, 60):
             world.step(np.array(point), np.zeros((1, 2)))
             want = np.array(reference.step(point))
-            np.testing.assert_array_equal(world.last_step_trace, want)
+            assert world.last_step_trace.tobytes() == want.tobytes()  # bit for bit, signed zeros too
         state = world.state
         x, y, theta = reference._pose
-        assert state.robot_position.tolist() == [x, y] and state.robot_heading == theta
+        assert _bits(*state.robot_position, state.robot_heading) == _bits(x, y, theta)
     # Not vacuous: the base drove both ways and turned.
     assert np.abs(want[:, 3]).max() > 0.0 or np.abs(want[:, 4]).max() > 0.0

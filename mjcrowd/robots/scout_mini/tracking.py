@@ -186,6 +186,15 @@ def with_tracker_option(config: TrackingConfig, name: str) -> TrackingConfig:
     return dataclasses.replace(config, **changes)
 
 
+def _integrates(gains: PidGains) -> bool:
+    """Whether the loop's integral can leave 0.0. Without an integral term
+    (ki = 0) it cannot: it starts at 0.0, and an update runs only with a
+    finite error (the loop's output is unsaturated), so it adds 0.0 · e · dt
+    = ±0.0 to 0.0, which stays 0.0 and clips to 0.0 within a positive limit.
+    PointTracker skips those updates (both default loops have ki = 0)."""
+    return gains.ki != 0.0 or gains.integral_limit == 0.0
+
+
 class PointTracker:
     """Outer loop: drive to a target point; outputs the twist command (v, ω).
 
@@ -219,8 +228,8 @@ class PointTracker:
             config.heading_gate_power,
             config.turn_in_place_above,
             config.heading_radius,
-            (distance.kp, distance.ki, distance.kd, distance.integral_limit),
-            (heading.kp, heading.ki, heading.kd, heading.integral_limit),
+            (distance.kp, distance.ki, distance.kd, distance.integral_limit, _integrates(distance)),
+            (heading.kp, heading.ki, heading.kd, heading.integral_limit, _integrates(heading)),
             dt,
             config.accel_max * dt,  # the slew limits per tick
             config.angular_accel_max * dt,
@@ -291,7 +300,7 @@ class PointTracker:
 
             # Distance PID on the along-track error (point mode) or the lag
             # behind the moving reference (trajectory mode; negative: ahead).
-            kp, ki, kd, integral_limit = distance_gains
+            kp, ki, kd, integral_limit, integrates = distance_gains
             if reference is None:
                 along_track = distance * math.cos(heading_error)
                 error, speed_measured = along_track, direction * v_measured
@@ -304,7 +313,7 @@ class PointTracker:
                 error = 0.0 if 0.0 > error else error
             integral = self._distance_integral
             raw = kp * error + integral - kd * speed_measured
-            if abs(raw) < v_max:  # anti-windup: integrate only while unsaturated
+            if integrates and abs(raw) < v_max:  # anti-windup: integrate only while unsaturated
                 integral = integral + ki * error * dt
                 integral = integral if integral < integral_limit else integral_limit
                 self._distance_integral = integral if integral > -integral_limit else -integral_limit
@@ -329,10 +338,10 @@ class PointTracker:
             if distance < heading_radius:
                 omega = 0.0
             else:  # heading PID
-                kp, ki, kd, integral_limit = heading_gains
+                kp, ki, kd, integral_limit, integrates = heading_gains
                 integral = self._heading_integral
                 omega = kp * heading_error + integral - kd * omega_measured
-                if abs(omega) < omega_max:
+                if integrates and abs(omega) < omega_max:
                     integral = integral + ki * heading_error * dt
                     integral = integral if integral < integral_limit else integral_limit
                     self._heading_integral = integral if integral > -integral_limit else -integral_limit
