@@ -4,7 +4,7 @@
 
     python benchmarks/rung_speed.py [--humans 5 10] [--rounds 3] [--steps 120]
     python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic
-    python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic --against adb404c --clock cpu
+    python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic --against REV --clock cpu
 
 The ORCA robot drives; each round plays the same cases on every rung. Targets:
 ``real`` at most 1.5x ``mujoco`` at 10 humans (issue 10); ``unicycle`` at
@@ -14,8 +14,15 @@ line whenever both rungs are measured.
 ``--against REV`` measures the code of another commit too, in a ``git
 worktree`` of it run under this venv (``PYTHONPATH`` pointing at it, as
 ``env_throughput.py --against`` does): each round runs this checkout's
-measurement, then REV's, each in a fresh process, and the medians of both
-are printed side by side.
+measurement, then REV's, each in a fresh process (the median of its own
+interleaved rounds), and the medians of both are printed side by side, with
+each process's ratio to show the machine's noise.
+
+``--clock cpu`` reads the process's CPU time instead of the wall clock: on a
+machine shared with other jobs the wall clock also counts the time the
+process waited for a core: on the project's loaded 2-core machine
+(2026-12-17) it put one code's unicycle/holonomic ratio anywhere from 1.4 to
+2.4, while CPU time held it within 1.68-1.72.
 """
 
 from __future__ import annotations
