@@ -78,7 +78,8 @@ def test_point_tracker_commands_are_the_references_bit_for_bit(name):
     stops = reversing = 0
     for k, (pose, twist, target, ref, speed) in enumerate(_random_calls(rng, 4000)):
         if k % 500 == 0:  # restart from a carried-in twist now and then
-            fast.reset(twist), reference.reset(twist)
+            fast.reset(twist)
+            reference.reset(twist)
         got = fast.command(pose, twist, target, ref, speed)
         want = reference.command(pose, twist, target, ref, speed)
         assert _bits(*got) == _bits(*want) and all(type(value) is float for value in got), (k, got, want)
@@ -89,7 +90,8 @@ def test_point_tracker_commands_are_the_references_bit_for_bit(name):
         stops += ref is None and math.dist(pose[:2], target) <= config.goal_tolerance
         reversing += reference.direction < 0
     # Not vacuous: the stop and both directions were exercised.
-    assert stops > 50 and 500 < reversing < 3500 or not config.allow_reverse and reversing == 0
+    assert stops > 50
+    assert 500 < reversing < 3500 if config.allow_reverse else reversing == 0
 
 
 def test_point_tracker_takes_numpy_inputs_as_before():
@@ -126,6 +128,7 @@ def test_unicycle_world_trajectories_are_the_references_bit_for_bit(robot, delay
                                  actuation_delay=delay)
     world = make_world("unicycle", config)
     rng = np.random.default_rng(11 + 7 * (robot == "kobuki") + 3 * bool(delay) + feedforward)
+    speeds = []
     for episode in range(4):
         start, heading = rng.uniform(-3.0, 3.0, 2), float(rng.uniform(-math.pi, math.pi))
         world.reset(Scenario.from_positions(tuple(start), (5.0, 5.0), [(8.0, 8.0)], robot_heading=heading))
@@ -135,8 +138,10 @@ def test_unicycle_world_trajectories_are_the_references_bit_for_bit(robot, delay
             world.step(np.array(point), np.zeros((1, 2)))
             want = np.array(reference.step(point))
             assert world.last_step_trace.tobytes() == want.tobytes()  # bit for bit, signed zeros too
+            speeds.append(want[:, 3])
         state = world.state
         x, y, theta = reference._pose
         assert _bits(*state.robot_position, state.robot_heading) == _bits(x, y, theta)
-    # Not vacuous: the base drove both ways and turned.
-    assert np.abs(want[:, 3]).max() > 0.0 or np.abs(want[:, 4]).max() > 0.0
+    # Not vacuous: the base drove both ways.
+    speeds = np.concatenate(speeds)
+    assert speeds.max() > 0.2 and speeds.min() < -0.2
