@@ -9,7 +9,8 @@ from mjcrowd.config import EnvConfig, SocialForceConfig
 from mjcrowd.env import CrowdNavEnv
 from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
 from mjcrowd.humans.orca import preferred_velocity
-from mjcrowd.humans.social_force import SocialForceCrowd, interaction_force, wall_force
+from mjcrowd.humans.social_force import (
+    SocialForceCrowd, group_force, interaction_force, keep_out_of_walls, wall_force)
 from mjcrowd.scenarios import Scenario
 
 A, LAMBDA, GAMMA, N, N_PRIME = 5.1, 2.0, 0.35, 2.0, 3.0  # PySocialForce's defaults
@@ -96,6 +97,93 @@ def test_wall_force_by_hand():
     assert not wall_force(np.array([[0.0, 0.5]]), 0.3, np.zeros((0, 4)), config).any()
 
 
+def test_wall_force_from_a_thick_wall_and_a_pillar_by_hand():
+    config = SocialForceConfig()
+    # A 0.1 m thick wall (capsule radius 0.05) along y = 0; a human 0.6 m above its
+    # axis has a 0.25 m gap: 10 exp(-0.25 / 0.2), straight up.
+    wall = np.array([[-1.0, 0.0, 1.0, 0.0, 0.05]])
+    np.testing.assert_allclose(wall_force(np.array([[0.3, 0.6]]), 0.3, wall, config),
+                               [[0.0, 10 * math.exp(-1.25)]], atol=1e-12)
+    # A pillar of radius 0.2 at (1, 1), a human at (1, 2): gap 1 - 0.2 - 0.3 = 0.5, along +y;
+    # the same human at (1.6, 1.8): from the centre, along (0.6, 0.8), gap 0.5 too.
+    pillar = np.array([[1.0, 1.0, 1.0, 1.0, 0.2]])
+    got = wall_force(np.array([[1.0, 2.0], [1.6, 1.8]]), 0.3, pillar, config)
+    np.testing.assert_allclose(got, 10 * math.exp(-2.5) * np.array([[0.0, 1.0], [0.6, 0.8]]), atol=1e-12)
+    # Inside the wall's body the gap counts as 0: the full strength.
+    np.testing.assert_allclose(wall_force(np.array([[0.0, 0.2]]), 0.3, wall, config), [[0.0, 10.0]], atol=1e-12)
+
+
+def test_keep_out_of_walls_removes_only_the_push_into_a_wall():
+    wall = np.array([[-1.0, 0.0, 1.0, 0.0, 0.05]])
+    at = np.array([[0.0, 0.45], [0.0, 3.0]])
+    # The first would end 0.2 m from the axis (inside the disc-plus-wall 0.35): it keeps
+    # its +x part only; the second is far and keeps all of it.
+    v = keep_out_of_walls(at, np.array([[1.0, -1.0], [1.0, -1.0]]), 0.25, 0.3, wall)
+    np.testing.assert_allclose(v, [[1.0, 0.0], [1.0, -1.0]])
+    # Walking away from the wall, or along it clear of it, is never changed.
+    away = np.array([[0.5, 0.5], [1.0, 0.0]])
+    np.testing.assert_allclose(keep_out_of_walls(np.array([[0.0, 0.4], [0.0, 0.5]]), away, 0.25, 0.3, wall), away)
+
+
+def test_the_crowd_takes_the_scenarios_obstacles_at_reset():
+    crowd = make_crowd(EnvConfig(crowd="social-force", scenario="doorway", n_humans=10))
+    assert len(crowd.walls) == 0
+    env = CrowdNavEnv(crowd="social-force", scenario="doorway", n_humans=10)
+    env.reset(seed=1000)
+    np.testing.assert_array_equal(env.crowd.walls, env.scenario.obstacle_map.capsules)
+    assert len(env.crowd.walls) == 2
+
+
+def test_group_forces_by_hand():
+    config = SocialForceConfig()
+    # Humans 0, 1, 2 in group 0, human 3 alone. Centre of mass (1, 0): human 0 at
+    # (-0.5, 0) is 1.5 m from it, beyond (3 - 1)/2 = 1 m, so pulled +x at 3 m/s²;
+    # humans 1 and 2, 0.4 m apart (< 0.55 m), push each other apart at 1 m/s²
+    # and are 0.78 m from the centre: no pull. The loner feels nothing.
+    positions = np.array([[-0.5, 0.0], [1.75, 0.2], [1.75, -0.2], [1.0, 0.0]])
+    forces = group_force(positions, [0, 0, 0, -1], config)
+    np.testing.assert_allclose(forces, [[3.0, 0.0], [0.0, 1.0], [0.0, -1.0], [0.0, 0.0]], atol=1e-12)
+    # A pair 3 m apart: each pulled towards the midpoint, 1.5 m away (> 0.5 m).
+    np.testing.assert_allclose(group_force(np.array([[0.0, 0.0], [0.0, 3.0]]), [4, 4], config),
+                               [[0.0, 3.0], [0.0, -3.0]], atol=1e-12)
+    assert not group_force(positions, [-1, -1, -1, -1], config).any()
+
+
+def _pair_walk(groups, steps=60):
+    """Two humans 2.4 m apart side by side, walking to goals 2.4 m apart; a
+    third crosses between them. Their largest separation."""
+    scenario = Scenario(seed=0, robot_start=np.array([20.0, 20.0]), robot_goal=np.array([20.0, 24.0]),
+                        robot_heading=0.0, human_starts=np.array([[-1.2, -4.0], [1.2, -4.0], [-4.0, 0.0]]),
+                        human_goals=np.array([[-1.2, 4.0], [1.2, 4.0], [4.0, 0.0]]), human_groups=groups)
+    crowd = _crowd(3)
+    crowd.reset(scenario, np.random.default_rng(0))
+    path = _walk(crowd, scenario.human_starts.copy(), scenario.human_goals, FAR, steps)
+    return np.hypot(*(path[:, 0] - path[:, 1]).T)
+
+
+def test_a_walking_group_keeps_together_and_nobody_is_grouped_by_default():
+    alone, together = _pair_walk(None), _pair_walk(np.array([0, 0, -1]))
+    # Apart they keep their 2.4 m; together they close to within (2 - 1)/2 m of their
+    # midpoint, about 1 m apart, and keep near it (the pull switches on and off there).
+    assert alone.min() > 2.3
+    assert together[20:].mean() < 1.2 and together[20:].max() < 1.6 and together.min() > 0.6
+    np.testing.assert_array_equal(_pair_walk(np.array([0, 1, 2])), alone)  # groups of one: no group force
+    with pytest.raises(ValueError, match="human_groups"):
+        Scenario(seed=0, robot_start=np.zeros(2), robot_goal=np.ones(2), robot_heading=0.0,
+                 human_starts=np.zeros((2, 2)), human_goals=np.ones((2, 2)), human_groups=np.array([0.5, 1.0]))
+
+
+def test_slower_walkers_of_a_scenario_walk_slower():
+    scenario = Scenario(seed=0, robot_start=np.zeros(2), robot_goal=np.ones(2), robot_heading=0.0,
+                        human_starts=np.array([[0.0, 0.0], [0.0, 5.0]]),
+                        human_goals=np.array([[20.0, 0.0], [20.0, 5.0]]), human_speed_scale=np.array([1.0, 0.5]))
+    crowd = _crowd(2)
+    crowd.reset(scenario, np.random.default_rng(0))
+    path = _walk(crowd, scenario.human_starts.copy(), scenario.human_goals, FAR, 40)
+    speeds = np.hypot(*(path[-1] - path[-2]).T) / 0.25
+    np.testing.assert_allclose(speeds, [1.0, 0.5], atol=1e-6)
+
+
 def _crowd(n=1, robot_radius=0.3, **kwargs):
     return SocialForceCrowd(n, 0.3, 1.0, robot_radius, **kwargs)
 
@@ -170,6 +258,37 @@ def test_a_crowd_of_ten_in_a_doorway_never_passes_through_the_wall():
     through = np.sign(path[-1, :, 1]) != np.sign(starts[:, 1])
     # Two counter-flows jam a door one body wide; some get through, none through the wall.
     assert through.sum() >= 2
+
+
+def _walls_crossed(before, after, walls) -> int:
+    return sum(_crosses(a, b, wall[:4]) for a, b in zip(before, after) for wall in walls)
+
+
+@pytest.mark.parametrize("world, seeds, steps", [("holonomic", 12, 96), ("unicycle", 3, 96), ("mujoco", 1, 40)])
+def test_ten_social_force_humans_in_the_doorway_family_never_pass_through_its_wall(world, seeds, steps):
+    """The family's own walls (thick capsules) reach the crowd in every world:
+    no human's centre crosses a wall's axis in any step, and in the kinematic
+    worlds (which do not stop bodies) no human's disc even enters a wall."""
+    env = CrowdNavEnv(world=world, crowd="social-force", scenario="doorway", n_humans=10)
+    radius, through = env.config.human.radius, 0
+    for seed in range(seeds):
+        env.reset(seed=1000 + seed)
+        obstacles = env.scenario.obstacle_map
+        before = env.world.state.human_positions.copy()
+        start_side = np.sign(before[:, 1])
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(np.zeros(2))
+            after = env.world.state.human_positions.copy()
+            assert _walls_crossed(before, after, obstacles.capsules) == 0, f"seed {1000 + seed}: through a wall"
+            if world != "mujoco":
+                assert (obstacles.clearance(after) - radius).min() > -1e-9, f"seed {1000 + seed}: into a wall"
+            before = after
+            if terminated or truncated:
+                break
+        through += (np.sign(before[:, 1]) != start_side).sum()
+    env.close()
+    if world == "holonomic":
+        assert through >= 1  # the door is used, not only the wall avoided
 
 
 def test_registered_and_deterministic():

@@ -69,8 +69,8 @@ class CrowdNavEnv(gym.Env):
       they are exact, undelayed, with or without perception;
     - ``obstacles_mask``: (K,) bool, True where a row holds an obstacle. K is
       the scenario family's number of capsules (``mjcrowd.scenes.obstacle_slots``).
-      Both entries exist only where K > 0: CrowdNav's families have none,
-      and their observations are exactly what they were.
+      Both entries are always there: in CrowdNav's families K = 0, so they
+      are empty, (0, 5) and (0,), and every other entry is what it was.
     A history vector is [P_{t-1}x, P_{t-1}y, V_t x, V_t y, r, P_t x, P_t y]
     (paper eq. 3); H = ``history_len`` (3 in the paper, 1 for SACGNN). Before
     H steps have passed the missing vectors repeat the start state at rest.
@@ -175,14 +175,17 @@ class CrowdNavEnv(gym.Env):
             }
         )
         self._obstacle_slots = k = obstacle_slots(config)
-        if k:  # only where there are walls: CrowdNav's observations stay what they were, byte for byte
-            self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
-            self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
+        # Always there (0 rows in CrowdNav's families), so a policy reads walls the same way everywhere.
+        self.observation_space["obstacles"] = spaces.Box(-big, big, (k, CAPSULE_SIZE), np.float64)
+        self.observation_space["obstacles_mask"] = spaces.Box(0, 1, (k,), np.bool_)
         self.world = make_world(config.world, config)
         self.crowd = make_crowd(config)
         if has_tick_hook(self.crowd):
             self._hook_crowd_ticks()
         self._collision_source = config.effective_collision_source
+        # Read once: config properties recompute on every access.
+        self._max_steps = config.max_steps
+        self._max_step_length = config.max_step_length
         self._sensing = Sensing(config, self.world)
         self._count_human_overlaps = events.HumanOverlapCounter(n)
         self._goal = np.zeros(2)
@@ -225,6 +228,7 @@ class CrowdNavEnv(gym.Env):
         self._goal = scenario.robot_goal.copy()
         self.crowd.reset(scenario, crowd_rng(scenario.seed))
         self._sensing.begin(scenario.seed, scenario.obstacle_map)
+        self._count_human_overlaps.reset()
         state = self.world.reset(scenario)
         self._sensing.started(state)
         self._steps = 0
@@ -240,9 +244,10 @@ class CrowdNavEnv(gym.Env):
         if not self._reset_done:
             raise RuntimeError("call reset() before step()")
         displacement = self._clip_action(action)
-        before = self.world.state
-        report = self.world.step(before.robot_position + displacement, self._human_velocities(before))
-        after = self.world.state
+        world = self.world
+        before = world.state
+        report = world.step(before.robot_position + displacement, self._human_velocities(before))
+        after = world.state
         self._routes.advance(after.human_positions)
         self._human_goals = self._routes.targets
         self._steps += 1
@@ -254,7 +259,7 @@ class CrowdNavEnv(gym.Env):
         progress = distance(before.robot_position, self._goal) - distance(after.robot_position, self._goal)
         terms = reward_terms(config, step.collided, step.succeeded, gap, progress)
         terminated = step.terminated
-        truncated = not terminated and self._steps >= config.max_steps
+        truncated = not terminated and self._steps >= self._max_steps
         if terminated or truncated:
             self._reset_done = False
         info = self._info(after, step, terms, events.event_name(step, truncated))
@@ -292,10 +297,11 @@ class CrowdNavEnv(gym.Env):
         displacement = np.asarray(action, dtype=float).reshape(-1)
         if displacement.shape != (2,):
             raise ValueError(f"action must be a displacement (dx, dy), got shape {np.shape(action)}")
-        if not np.isfinite(displacement).all():
-            raise ValueError(f"action must be finite, got {displacement.tolist()}")
-        length = math.hypot(displacement[0], displacement[1])
-        bound = self.config.max_step_length
+        dx, dy = displacement.tolist()  # two Python floats: cheaper than numpy's checks on a 2-vector
+        if not (math.isfinite(dx) and math.isfinite(dy)):
+            raise ValueError(f"action must be finite, got {[dx, dy]}")
+        length = math.hypot(dx, dy)
+        bound = self._max_step_length
         if length > bound:
             displacement = displacement * (bound / length)
         return displacement
@@ -341,10 +347,7 @@ class CrowdNavEnv(gym.Env):
         }
 
     def _observation(self) -> dict[str, np.ndarray]:
-        observation = {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy()}
-        if self._obstacle_slots:
-            observation["obstacles"] = self._obstacles.copy()
-            observation["obstacles_mask"] = self._obstacles_mask.copy()
-        return observation
+        return {**self._sensing.observation(), "goal": self._goal.copy(), "v_pref": self._v_pref.copy(),
+                "obstacles": self._obstacles.copy(), "obstacles_mask": self._obstacles_mask.copy()}
 
 
