@@ -316,39 +316,27 @@ class MujocoLidar:
         if cuts < len(cut):
             relative, reach = relative.compress(cut, axis=0), reach.compress(cut)
         planar = relative @ rotation[:, :2]
-        return self._beams_within(planar[:, 0].tolist(), planar[:, 1].tolist(), reach.tolist())
-
-    def _beams_within(self, xs: list[float], ys: list[float], reaches: list[float]) -> np.ndarray | None:
-        """The beams whose azimuth lies within the angle each disc (centre
-        (x, y) in the sensor frame, radius ``reach``) spans, widened by a beam
-        each side, in order; None where a disc holds the sensor or spans the
-        sweep. In Python: a few dozen discs cost less so than numpy's calls."""
+        x, y = planar[:, 0], planar[:, 1]
+        distance = np.hypot(x, y)
+        if np.count_nonzero(distance <= reach):  # the sensor is inside one: every beam may hit
+            return None
         n = self.config.n_beams
         per_radian = n / (2.0 * math.pi)
-        spans = []
-        for x, y, reach in zip(xs, ys, reaches):
-            distance = math.hypot(x, y)
-            if distance <= reach:  # the sensor is inside one: every beam may hit
-                return None
-            half = math.asin(reach / distance) * per_radian  # in beams
-            centre = (math.atan2(y, x) + math.pi) * per_radian  # beam k points at -π + k·step
-            low, high = math.floor(centre - half) - 1, math.ceil(centre + half) + 1
-            if high - low >= n - 1:
-                return None
-            start = low % n
-            end = start + high - low  # inclusive; past n - 1 it wraps to beam 0 on
-            if end < n:
-                spans.append((start, end))
-            else:
-                spans.extend(((start, n - 1), (0, end - n)))
-        if not spans:
-            return self._every_beam[:0]
-        spans.sort()
-        merged = [list(spans[0])]
-        for start, end in spans[1:]:
-            if start <= merged[-1][1] + 1:
-                merged[-1][1] = max(merged[-1][1], end)
-            else:
-                merged.append([start, end])
-        every = self._every_beam
-        return np.concatenate([every[start:end + 1] for start, end in merged])
+        half = np.arcsin(reach / distance)
+        half *= per_radian  # in beams
+        centre = np.arctan2(y, x)
+        centre += math.pi
+        centre *= per_radian  # beam k points at -π + k·step
+        low = np.floor(centre - half).astype(int)
+        low -= 1
+        high = np.ceil(centre + half).astype(int)
+        high += 1
+        if np.count_nonzero(high - low >= n - 1):
+            return None
+        # The union of the intervals [lo, hi] (mod n) by a difference array: +1
+        # where one starts, -1 past its end; a wrapping one also covers beam 0 on.
+        lo, hi = low % n, high % n
+        marks = np.bincount(lo, minlength=n + 1)
+        marks -= np.bincount(hi + 1, minlength=n + 1)
+        marks[0] += np.count_nonzero(lo > hi)
+        return (marks[:n].cumsum() > 0).nonzero()[0]
