@@ -270,7 +270,8 @@ class Sensing:
         """After the world's reset: sample 0 (in the MuJoCo world the hook took it)."""
         if not self._hooked:
             self._sample(_moment(state))
-        self._flush()
+        if self._pending:
+            self._flush()
         self._warming = False
         self._due = 1
         self._expect()
