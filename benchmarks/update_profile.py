@@ -27,7 +27,8 @@ from torch.profiler import ProfilerActivity, profile
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mjcrowd.policies.networks import NetworkConfig, encode_fast  # noqa: E402
+from mjcrowd.policies.fast_encoder import encode_fast  # noqa: E402
+from mjcrowd.policies.networks import NetworkConfig  # noqa: E402
 from training.sac.replay import ReplayBuffer  # noqa: E402
 from training.sac.agent import SacAgent  # noqa: E402
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from mjcrowd.policies.networks import NetworkConfig, encode_fast
+from mjcrowd.policies.fast_encoder import encode_fast
+from mjcrowd.policies.networks import NetworkConfig
 from tests.test_fast_update import _batch
 from training.sac.config import TrainConfig
 from training.sac.agent import SacAgent, gaussian_kl

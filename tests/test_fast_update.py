@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import torch
 
-from mjcrowd.policies.networks import NetworkConfig, encode_fast
+from mjcrowd.policies.fast_encoder import encode_fast
+from mjcrowd.policies.networks import NetworkConfig
 from sac_reference import ReferenceSacAgent
 from training.sac.agent import SacAgent
 

@@ -27,7 +27,8 @@ import math
 import torch
 import torch.nn.functional as F
 
-from mjcrowd.policies.networks import NetworkConfig, SacgnnModel, encode_fast
+from mjcrowd.policies.fast_encoder import encode_fast
+from mjcrowd.policies.networks import NetworkConfig, SacgnnModel
 
 CQL_SAMPLES = 4  # uniform and policy actions per state in the conservative penalty (each)
 
