@@ -5,14 +5,17 @@ tests/test_fast_update.py can show the fast update is the same maths."""
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 
-from training.sac.agent import SacAgent
+from training.sac.agent import SacAgent, _sample_from, gaussian_kl
 
 
 class ReferenceSacAgent(SacAgent):
     """``SacAgent`` with the reference update: the encoder's own forward,
-    separate actor samples on s', the selection step after the actor's, and
-    plain (unfused) Adam."""
+    separate actor samples on s', the networks' own forwards, the selection
+    step after the actor's, plain (unfused) Adam and a two-pass Polyak step.
+    Every method the fast update rewrote is kept here as it was, so that the
+    reference does not follow later rewrites of ``SacAgent``."""
 
     fused_adam = False
 
@@ -50,3 +53,37 @@ class ReferenceSacAgent(SacAgent):
             losses["selection"] = self._selection_step(features, b["action"], selection_target)
         self._polyak()
         return losses
+
+    def _critic_step(self, state, action, target):
+        q1, q2 = self.model.critic(state, action)
+        critic_loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)
+        if self.conservative:
+            critic_loss = critic_loss + self.conservative * self.conservative_penalty(state, (q1, q2))
+        self.critic_optim.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_optim.step()
+        return q1, critic_loss
+
+    def _actor_loss(self, features: torch.Tensor, losses: dict) -> torch.Tensor:
+        m = self.model
+        if self.anchor is None:
+            action, log_prob = m.actor.sample(features)
+        else:
+            mean, log_std = m.actor.distribution(features)
+            action, log_prob = _sample_from(m.actor, mean, log_std)
+        q1_pi, q2_pi = m.critic(features, action)
+        actor_loss = (self.alpha * log_prob - torch.min(q1_pi, q2_pi)).mean()
+        losses["entropy"] = -log_prob.mean().item()
+        if self.anchor is not None:
+            with torch.no_grad():
+                mean0, log_std0 = self.anchor.distribution(features)
+            kl = gaussian_kl(mean, log_std, mean0, log_std0).mean()
+            losses["anchor_kl"] = kl.item()
+            actor_loss = actor_loss + self.anchor_weight * kl
+        losses["actor"] = actor_loss.item()
+        return actor_loss
+
+    @torch.no_grad()
+    def _polyak(self) -> None:
+        torch._foreach_mul_(self._targets, 1.0 - self.tau)
+        torch._foreach_add_(self._targets, self._online, alpha=self.tau)

@@ -107,7 +107,8 @@ class SubgraphPooled(torch.autograd.Function):
                 grad_out, y, norms[i].normalized_shape, mean, rstd, params[4 * i + 2], params[4 * i + 3],
                 [True, True, True])
             if i == 0:
-                grads[0] = torch.mm(grad_y.t(), x)
+                # (xᵀ·grad_y)ᵀ: MKL runs this long-K, 7-column product several times faster than grad_yᵀ·x.
+                grads[0] = torch.mm(x.t(), grad_y).t().contiguous()
                 grads[1] = grad_y.sum(0)
                 break
             _, a_in, pooled_in, _, _ = blocks[i - 1]
