@@ -29,6 +29,7 @@ import torch.nn.functional as F
 
 from mjcrowd.policies.fast_encoder import encode_fast
 from mjcrowd.policies.networks import NetworkConfig, SacgnnModel
+from training.sac.fast_heads import min_twin_q, q_fast, twin_q_fast
 
 CQL_SAMPLES = 4  # uniform and policy actions per state in the conservative penalty (each)
 
@@ -63,24 +64,6 @@ def _fused_adam_available() -> bool:
 
 
 _FUSED_ADAM = _fused_adam_available()
-
-
-def _q_fast(q, state: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
-    """QNetwork(state, actions) with its first Linear split: state·W_sᵀ + b
-    once per state, plus actions·W_aᵀ. Actions (B, 2), or (B, n, 2) without
-    expanding the state. The backward then computes the input gradient only
-    for the inputs that need one (the actor loss: the 2 action columns)."""
-    first = q.net[0]
-    d = state.shape[-1]
-    h = F.linear(state, first.weight[:, :d], first.bias)
-    if actions.dim() == state.dim() + 1:
-        h = h.unsqueeze(-2)
-    h = h + F.linear(actions, first.weight[:, d:])
-    return q.net[1:](h).squeeze(-1)
-
-
-def _twin_q_fast(critic, state: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    return _q_fast(critic.q1, state, action), _q_fast(critic.q2, state, action)
 
 
 class SacAgent:
@@ -135,8 +118,8 @@ class SacAgent:
         else:
             mean, log_std = m.actor.distribution(features)
             action, log_prob = _sample_from(m.actor, mean, log_std)
-        q1_pi, q2_pi = _twin_q_fast(m.critic, features, action)
-        actor_loss = (self.alpha * log_prob - torch.min(q1_pi, q2_pi)).mean()
+        # The critics are frozen here (update()): only the actor's optimiser steps on this loss.
+        actor_loss = (self.alpha * log_prob - min_twin_q(m.critic, features, action)).mean()
         losses["entropy"] = -log_prob.mean().item()
         if self.anchor is not None:
             with torch.no_grad():
@@ -162,13 +145,13 @@ class SacAgent:
         next_state = encode_fast(t.encoder, b["next_agents"], b["next_hidden"], b.get("next_mask"))
         mean, log_std = m.actor.distribution(next_state)
         next_action, next_log_prob = _sample_from(m.actor, mean, log_std)
-        q1_next, q2_next = _twin_q_fast(t.critic, next_state, next_action)
+        q1_next, q2_next = twin_q_fast(t.critic, next_state, next_action)
         soft_value = torch.min(q1_next, q2_next) - self.alpha * next_log_prob
         critic_target = b["reward"] + self.gamma * not_done * soft_value
         selection_target = None
         if m.selection is not None:
             candidates, _ = _sample_from(m.actor, mean, log_std, m.config.n_samples)
-            best_next = _q_fast(t.selection, next_state, candidates).amax(dim=-1)
+            best_next = q_fast(t.selection, next_state, candidates).amax(dim=-1)
             selection_target = b["reward"] + self.gamma * not_done * best_next
         return critic_target, selection_target
 
@@ -187,7 +170,7 @@ class SacAgent:
             log_density = torch.cat([torch.full_like(policy_log_prob, -2 * math.log(2 * bound)), policy_log_prob], 1)
         penalty = 0.0
         for q, q_data in zip((m.critic.q1, m.critic.q2), q_replay):
-            q_off = _q_fast(q, state, actions) - log_density  # the state's layer once
+            q_off = q_fast(q, state, actions) - log_density  # the state's layer once
             penalty = penalty + (torch.logsumexp(q_off, dim=1) - math.log(2 * CQL_SAMPLES) - q_data).mean()
         return penalty
 
@@ -195,7 +178,7 @@ class SacAgent:
         """One step of the twin critics (and, through ``state``, the encoder)
         on the TD target, plus the conservative penalty when there is one;
         returns Q1 and the loss."""
-        q1, q2 = _twin_q_fast(self.model.critic, state, action)
+        q1, q2 = twin_q_fast(self.model.critic, state, action)
         critic_loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)
         if self.conservative:
             critic_loss = critic_loss + self.conservative * self.conservative_penalty(state, (q1, q2))
@@ -248,7 +231,7 @@ class SacAgent:
         total = actor_loss
         self.actor_optim.zero_grad(set_to_none=True)
         if m.selection is not None:
-            selection_loss = F.mse_loss(_q_fast(m.selection, features, b["action"]), selection_target)
+            selection_loss = F.mse_loss(q_fast(m.selection, features, b["action"]), selection_target)
             losses["selection"] = selection_loss.item()
             total = total + selection_loss
             self.selection_optim.zero_grad(set_to_none=True)
