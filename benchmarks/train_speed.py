@@ -7,6 +7,10 @@ SAC updates are timed twice in the same process, interleaved: today's update
 (tests/sac_reference.py's ReferenceSacAgent) and the fast one (SacAgent, what
 training uses), on the same weights and batches; with the FLOPs of one update
 (torch.utils.flop_counter) and the ratio to a measured fp32 GEMM peak (2048²).
+Each is timed in wall-clock and in this process's CPU time
+(``time.process_time``): on a shared machine the wall clock also counts the
+time other jobs held the cores, the CPU time does not, so its ratio is the
+one to quote there.
 
 Projection of the paper's schedule (2k imitation episodes, 15k RL episodes)
 = demo collection + imitation epochs + RL collection + RL updates, with the
@@ -49,17 +53,24 @@ def _time(fn, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
-def gemm_peak(device: str, size: int = 2048, seconds: float = 1.0) -> float:
-    """Achieved fp32 GFLOP/s of a size² matmul: the machine's practical peak."""
+def gemm_peak(device: str, size: int = 2048, seconds: float = 1.0) -> tuple[float, float]:
+    """Achieved fp32 GFLOP/s of a size² matmul, the machine's practical peak:
+    per wall-clock second and per CPU second of this process (the same on a
+    quiet machine; on a shared one the wall-clock figure is what the other
+    jobs left)."""
     a = torch.randn(size, size, device=device)
     b = torch.randn(size, size, device=device)
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
 
-    def mm():
+    a @ b  # warm-up
+    sync()
+    n, start, cpu_start = 0, time.perf_counter(), time.process_time()
+    while time.perf_counter() - start < seconds:
         a @ b
         sync()
-
-    return _time(mm, seconds) * 2 * size**3 / 1e9
+        n += 1
+    flop = 2 * size**3 * n
+    return flop / (time.perf_counter() - start) / 1e9, flop / (time.process_time() - cpu_start) / 1e9
 
 
 def update_flops(agent: SacAgent, batch: dict) -> float:
@@ -79,18 +90,21 @@ def compare_updates(n_humans: int, device: str, seconds: float, sample, rounds: 
     agents["fast"].model.load_state_dict(agents["today"].model.state_dict())
     agents["fast"].target.load_state_dict(agents["today"].target.state_dict())
     batch = sample()
-    out = {name: {"flops": update_flops(agent, batch), "n": 0, "time": 0.0} for name, agent in agents.items()}
+    out = {name: {"flops": update_flops(agent, batch), "n": 0, "time": 0.0, "cpu": 0.0}
+           for name, agent in agents.items()}
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     for _ in range(rounds):
         for name, agent in agents.items():
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             while time.perf_counter() - start < seconds / (2 * rounds):
                 agent.update(sample())
                 out[name]["n"] += 1
             sync()
             out[name]["time"] += time.perf_counter() - start
+            out[name]["cpu"] += time.process_time() - cpu_start
     for o in out.values():
         o["rate"] = o["n"] / o["time"]
+        o["cpu_ms"] = 1e3 * o["cpu"] / o["n"]
         o["gflops"] = o["flops"] * o["rate"] / 1e9
     return out
 
@@ -129,16 +143,20 @@ def measure(n_humans: int, device: str, seconds: float, n_envs: int) -> dict:
             "demo_episodes": demo_episodes, "compared": compared}
 
 
-def print_updates(n: int, device: str, threads: int, compared: dict, peak: float, episode_steps: float) -> None:
+def print_updates(n: int, device: str, threads: int, compared: dict, peak: tuple[float, float], episode_steps: float,
+                  updates_per_step: list[float]) -> None:
     today, fast = compared["today"], compared["fast"]
+    peak_wall, peak_cpu = peak
     print(f"[{device}, {threads} threads, {n} humans, batch 256] SAC updates, interleaved in one process "
-          f"(GEMM peak {peak:.0f} GFLOP/s at 2048²):")
+          f"(GEMM peak at 2048², measured once at the start: {peak_wall:.0f} GFLOP/s wall, {peak_cpu:.0f} per CPU second):")
     for name, o in compared.items():
-        hours = 15000 * episode_steps / o["rate"] / 3600
-        print(f"    {name:>5}: {o['rate']:6.1f} updates/s ({1e3 / o['rate']:5.1f} ms), {o['flops'] / 1e9:.2f} GFLOP/update, "
-              f"{o['gflops']:5.1f} GFLOP/s = {100 * o['gflops'] / peak:4.1f} % of peak; "
-              f"RL updates of the paper schedule at 1 update/step (15k episodes × {episode_steps:g} steps): {hours:.1f} h")
-    print(f"    speed-up ×{fast['rate'] / today['rate']:.2f}")
+        cpu_gflops = o["flops"] / o["cpu_ms"] / 1e6
+        hours = ", ".join(f"{15000 * episode_steps * utd / o['rate'] / 3600:.1f} h at {utd:g}" for utd in updates_per_step)
+        print(f"    {name:>5}: {o['rate']:6.1f} updates/s ({1e3 / o['rate']:5.1f} ms wall, {o['cpu_ms']:5.1f} ms CPU), "
+              f"{o['flops'] / 1e9:.2f} GFLOP/update, {o['gflops']:5.1f} GFLOP/s wall = {100 * o['gflops'] / peak_wall:4.1f} % "
+              f"of the wall peak ({cpu_gflops:5.1f} per CPU second = {100 * cpu_gflops / peak_cpu:4.1f} % of the CPU peak); "
+              f"RL updates of the paper schedule (15k episodes × {episode_steps:g} steps) at updates/step: {hours}")
+    print(f"    speed-up ×{fast['rate'] / today['rate']:.2f} wall-clock, ×{today['cpu_ms'] / fast['cpu_ms']:.2f} CPU time")
 
 
 def project(m: dict, episode_steps: float, updates_per_step: float, il_epochs: int) -> dict:
@@ -179,10 +197,10 @@ def main() -> None:
                            next_agents=rng.normal(size=(4096, n + 1, 3, 7)), next_hidden=rng.normal(size=(4096, 3)),
                            terminated=(rng.random(4096) < 0.05).astype(np.float32))
                 compared = compare_updates(n, device, 2 * args.seconds, lambda: replay.sample(256, rng))
-                print_updates(n, device, args.threads, compared, peak, args.episode_steps)
+                print_updates(n, device, args.threads, compared, peak, args.episode_steps, args.updates_per_step)
                 continue
             m = measure(n, device, args.seconds, args.n_envs)
-            print_updates(n, device, args.threads, m["compared"], peak, args.episode_steps)
+            print_updates(n, device, args.threads, m["compared"], peak, args.episode_steps, args.updates_per_step)
             print(f"[{device}, {args.threads} threads, {n} humans] collection {m['collect_steps']:.0f} env steps/s "
                   f"({args.n_envs} envs, batched SH-SACGNN decisions); SAC updates {m['updates']:.1f}/s "
                   f"(batch 256); imitation updates {m['il_updates']:.1f}/s; demos {m['demo_episodes']:.0f} episodes/s")
