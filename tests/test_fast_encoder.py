@@ -18,11 +18,11 @@ def _rel(a: torch.Tensor, b: torch.Tensor) -> float:
     return ((a - b).norm() / b.norm().clamp_min(1e-30)).item()
 
 
-def _inputs(n_humans: int, size: int, dtype, seed: int):
+def _inputs(n_humans: int, size: int, dtype, seed: int, history: int = 3):
     generator = torch.Generator().manual_seed(seed)
-    agents = torch.randn(size, n_humans + 1, 3, 7, generator=generator, dtype=dtype)
+    agents = torch.randn(size, n_humans + 1, history, 7, generator=generator, dtype=dtype)
     agents[: size // 4] = agents[: size // 4, :, :1]  # episode starts: the whole history tied
-    agents[size // 4: size // 2, :, 2] = agents[size // 4: size // 2, :, 1]  # two steps tied
+    agents[size // 4: size // 2, :, -1] = agents[size // 4: size // 2, :, 0]  # two steps tied
     hidden = torch.randn(size, 3, generator=generator, dtype=dtype)
     weights = torch.randn(size, NetworkConfig().state_dim, generator=generator, dtype=dtype)
     return agents, hidden, weights
@@ -51,6 +51,17 @@ def test_fast_encoder_values_and_gradients_match_the_forward(n_humans, dtype, rt
     assert grads.keys() == grads_ref.keys() and len(grads) == 14  # every subgraph and GNN parameter
     bad = {name: _rel(grads[name], g) for name, g in grads_ref.items() if not _rel(grads[name], g) <= rtol}
     assert not bad, bad
+
+
+def test_fast_encoder_matches_without_history():
+    """SACGNN's encoder reads one step (H = 1): each max-pool is the identity."""
+    torch.manual_seed(5)
+    encoder = SacgnnModel(NetworkConfig(variant="sacgnn")).encoder.double()
+    agents, hidden, weights = _inputs(5, 32, torch.float64, seed=5, history=1)
+    state_ref, grads_ref = _features_and_grads(encoder, _plain, agents, hidden, weights)
+    state, grads = _features_and_grads(encoder, encode_fast, agents, hidden, weights)
+    assert _rel(state, state_ref) <= RTOL64
+    assert all(_rel(grads[name], g) <= RTOL64 for name, g in grads_ref.items())
 
 
 def test_fast_encoder_gradients_match_with_masks():

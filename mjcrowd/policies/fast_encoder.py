@@ -45,17 +45,20 @@ def _block_forward(y: torch.Tensor, norm: nn.LayerNorm, history: int):
     return a, a.view(history, -1, a.shape[-1]).amax(dim=0), mean, rstd
 
 
-def _add_max_pool_grad(grad_a: torch.Tensor, a: torch.Tensor, pooled: torch.Tensor, grad_pooled: torch.Tensor) -> None:
+def _add_max_pool_grad(grad_a: torch.Tensor, a: torch.Tensor, pooled: torch.Tensor, grad_pooled: torch.Tensor,
+                       fresh: bool) -> None:
     """grad_a (H, B·A, C) += the max-pool's gradient, all of it to the last
-    history step that holds each channel's maximum. Float masks: torch's bool
+    history step that holds each channel's maximum; ``fresh``: grad_a holds
+    nothing yet (it is written, not added to). Float masks: torch's bool
     comparisons and bool-float products are several times slower here."""
+    write = torch.Tensor.copy_ if fresh else torch.Tensor.add_
     rest = grad_pooled
     mask = torch.empty_like(grad_pooled)
     for h in range(a.shape[0] - 1, 0, -1):
         share = torch.eq(a[h], pooled, out=mask).mul_(rest)
-        grad_a[h].add_(share)
+        write(grad_a[h], share)
         rest = rest - share if rest is grad_pooled else rest.sub_(share)
-    grad_a[0].add_(rest)
+    write(grad_a[0], rest)
 
 
 class SubgraphPooled(torch.autograd.Function):
@@ -99,10 +102,12 @@ class SubgraphPooled(torch.autograd.Function):
             y, a, pooled, mean, rstd = blocks[i]
             weight = params[4 * i]
             c = a.shape[-1]
-            if grad_a is None:
-                grad_a = torch.zeros_like(a)
-            _add_max_pool_grad(grad_a.view(history, -1, c), a.view(history, -1, c), pooled, grad_pooled)
-            grad_out = torch.ops.aten.threshold_backward(grad_a, a, 0.0)
+            fresh = grad_a is None  # the last block: only the output's max-pool reaches it
+            if fresh:
+                grad_a = torch.empty_like(a)
+            _add_max_pool_grad(grad_a.view(history, -1, c), a.view(history, -1, c), pooled, grad_pooled, fresh)
+            # ReLU's backward in place: grad_a is this function's own buffer.
+            grad_out = torch.ops.aten.threshold_backward.grad_input(grad_a, a, 0.0, grad_input=grad_a)
             grad_y, grads[4 * i + 2], grads[4 * i + 3] = torch.ops.aten.native_layer_norm_backward(
                 grad_out, y, norms[i].normalized_shape, mean, rstd, params[4 * i + 2], params[4 * i + 3],
                 [True, True, True])

@@ -6,7 +6,7 @@ by rounding only; tests/test_fast_heads.py checks values and gradients.
 - ``q_fast``: the first Linear of [state, action] split, state·W_sᵀ + b once
   per state plus action·W_aᵀ: no concatenation, no expanded state for n
   actions per state, and the backward computes an input gradient only for
-  the inputs that need one.
+  the inputs that need one; ReLUs in place.
 - ``min_twin_q``: the actor loss's min(Q1, Q2)(s, a) for frozen critics. Its
   gradient in a flows through the smaller critic of each row only (torch's
   minimum sends it all there, half to each on a tie), so the backward runs
@@ -28,7 +28,10 @@ def q_fast(q, state: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
     if actions.dim() == state.dim() + 1:
         h = h.unsqueeze(-2)
     h = h + F.linear(actions, first.weight[:, d:])
-    return q.net[1:](h).squeeze(-1)
+    for layer in q.net[1:]:
+        # ReLU in place: no Linear's backward reads its output.
+        h = h.relu_() if isinstance(layer, nn.ReLU) else layer(h)
+    return h.squeeze(-1)
 
 
 def twin_q_fast(critic, state: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
