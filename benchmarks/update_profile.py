@@ -10,7 +10,10 @@ depend on the values):
 - the encoder's share of one update: the target encoder's no-grad forward on
   s' plus the online encoder's forward and backward on s, each timed alone on
   the update's own shapes, interleaved with whole updates, divided by the
-  update's time. These are the only encoder passes of ``SacAgent``.
+  update's time. These are the only encoder passes of ``SacAgent``. Timed in
+  this process's CPU time (``time.process_time``), which the other jobs of a
+  shared machine do not inflate; the profiler's milliseconds are wall-clock,
+  so only the shares within one profile compare.
 """
 
 from __future__ import annotations
@@ -43,10 +46,11 @@ def random_replay(n_humans: int, rng: np.random.Generator, size: int = 4096) -> 
 
 
 def _seconds(fn, repeats: int) -> float:
-    start = time.perf_counter()
+    """CPU seconds per call."""
+    start = time.process_time()
     for _ in range(repeats):
         fn()
-    return (time.perf_counter() - start) / repeats
+    return (time.process_time() - start) / repeats
 
 
 def encoder_share(agent: SacAgent, sample, rounds: int = 5, repeats: int = 5) -> tuple[float, float, float]:
@@ -97,7 +101,7 @@ def main() -> None:
         replay = random_replay(n, rng)
         sample = lambda: replay.sample(256, rng)  # noqa: E731
         update_ms, encoder_ms, share = encoder_share(agent, sample)
-        print(f"\n{n} humans, batch 256, {args.threads} threads: {update_ms:.1f} ms per fast update; "
+        print(f"\n{n} humans, batch 256, {args.threads} threads: {update_ms:.1f} ms CPU per fast update; "
               f"encoder passes {encoder_ms:.1f} ms = {100 * share:.0f} % of it")
         print(f"  top ops by self CPU time over {args.updates} updates (profiler on):")
         print(f"  {'op':<40}{'ms/update':>10}{'share':>8}{'calls':>7}")

@@ -1,5 +1,6 @@
 """The encoder's training-only forward: ``StateEncoder.forward``'s maths in
-fewer, smaller tensor passes (the update spends half its time here).
+fewer, smaller tensor passes (the SAC update's encoder passes were half of
+it; with this, a third at 5 humans, two fifths at 10).
 
 Same maths, different arithmetic (summation order), so nothing that acts
 or evaluates a checkpoint calls it: ``decide()`` keeps the plain forward,
@@ -13,7 +14,7 @@ Three rewrites, each exact in real arithmetic:
   a·W_aᵀ + (pooled·W_pᵀ + b), the second term once per agent, broadcast over
   the history; the final max-pool over that concatenation is cat([p, p]).
 - ``SubgraphPooled``: the three subgraph blocks (Linear, LayerNorm, ReLU,
-  max-pool) as one autograd function on (rows, channels) matrices. Its
+  max-pool) as one autograd function on history-major (H·B·A, C) matrices. Its
   backward sends a max-pool's gradient to one maximum per channel (torch
   splits it among tied maxima: the same sum, as tied entries come from equal
   history rows with equal gradients downstream), adds it in place to the
