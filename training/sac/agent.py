@@ -208,9 +208,11 @@ class SacAgent:
 
     def update(self, batch: dict) -> dict[str, float]:
         """One SAC update (the module docstring's order), with exact rewrites of
-        the plain one: fast encoder, shared actor body on s', critics frozen
-        during the actor loss (the critic gradients it produced were zeroed
-        before use anyway), fused Adam (constructor)."""
+        the plain one: fast encoder (fast_encoder.py), the heads' split first
+        layers and the actor loss's min_twin_q (fast_heads.py), shared actor
+        body on s', critics frozen during the actor loss (the critic gradients
+        it produced were zeroed before use anyway), fused Adam (constructor),
+        one-pass Polyak."""
         b = self.tensors(batch)
         m = self.model
         critic_target, selection_target = self.targets(b)
