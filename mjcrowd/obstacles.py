@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from mjcrowd.few_capsules import FEW_CAPSULES, FewCapsules
+
 # A wall's default thickness (m): an interior partition. Walls are capsules
 # of half this radius in every world, the MuJoCo boxes included.
 WALL_THICKNESS = 0.1
@@ -148,6 +150,9 @@ class ObstacleMap:
         # For _piece_clearance: the axes and their squared lengths, as _point_segment_distance computes them.
         self._ab = self._b - self._a
         self._length_sq = self._ab[:, 0] * self._ab[:, 0] + self._ab[:, 1] * self._ab[:, 1]
+        # A few capsules (a corridor's two walls): the one-piece check in Python floats, same bits.
+        self._few = (FewCapsules(self.capsules.tolist(), self._length_sq.tolist())
+                     if 0 < len(capsules) <= FEW_CAPSULES else None)
 
     def __len__(self) -> int:
         return len(self.capsules)
@@ -164,6 +169,9 @@ class ObstacleMap:
         """Smallest surface distance of a point moving straight from ``start``
         to ``end`` (2,): the segment–segment distance to every capsule's axis,
         less its radius (zero distance where the motion crosses an axis)."""
+        if self._few is not None:  # the holonomic world's every step: no arrays to build
+            (px, py), (qx, qy) = np.asarray(start, dtype=float).tolist(), np.asarray(end, dtype=float).tolist()
+            return self._few.piece_clearance(px, py, qx, qy)
         return self.swept_clearance_path(np.stack([np.asarray(start, dtype=float), np.asarray(end, dtype=float)]))
 
     def swept_clearance_path(self, path) -> float:
@@ -175,6 +183,9 @@ class ObstacleMap:
         if len(path) < 2:
             return float(self.clearance(path).min())
         if len(path) == 2:
+            if self._few is not None:
+                (px, py), (qx, qy) = path.tolist()
+                return self._few.piece_clearance(px, py, qx, qy)
             return self._piece_clearance(path[0], path[1])
         return self._polyline_clearance(path)
 

@@ -7,6 +7,7 @@ import pytest
 
 from mjcrowd.env.crowdnav import CrowdNavEnv
 from mjcrowd.evaluation.metrics import EpisodeRecord
+from mjcrowd.few_capsules import FEW_CAPSULES
 from mjcrowd.obstacles import Circle, ObstacleMap, Polygon, Segment
 from mjcrowd.policies import make_policy
 from mjcrowd.scenarios import Scenario, circle_crossing
@@ -41,6 +42,35 @@ def test_one_piece_swept_check_is_the_polylines_bit_for_bit():
             p = rng.normal(size=2) * 4
             q = p + rng.normal(size=2) * rng.choice([0.0, 0.05, 0.3, 3.0])
             assert obstacles.swept_clearance(p, q) == obstacles._polyline_clearance(np.stack([p, q]))
+
+
+def test_few_capsules_float_path_is_the_numpy_paths_bit_for_bit():
+    """The Python-float check of a few capsules (mjcrowd.few_capsules) gives
+    what both numpy checks give, bit for bit: random maps up to FEW_CAPSULES
+    capsules, pillars, standing still, tiny and long steps, steps across axes,
+    and on a half-metre grid the exact ties (an end on an axis, parallel
+    axes) that random floats never hit."""
+    rng = np.random.default_rng(11)
+    crossings = 0
+    for case in range(400):
+        grid = case % 3 == 0
+        snap = (lambda x: np.round(2.0 * x) / 2.0) if grid else (lambda x: x)
+        capsules = snap(rng.normal(size=(int(rng.integers(1, FEW_CAPSULES + 1)), 5)) * rng.choice([0.5, 3.0]))
+        capsules[:, 4] = np.abs(capsules[:, 4]) * 0.1
+        pillars = rng.random(len(capsules)) < 0.3
+        capsules[pillars, 2:4] = capsules[pillars, 0:2]
+        obstacles = ObstacleMap.from_capsules(capsules)
+        assert obstacles._few is not None
+        for _ in range(20):
+            p = snap(rng.normal(size=2) * 3)
+            q = p + snap(rng.normal(size=2) * rng.choice([0.0, 1e-9, 0.05, 0.3, 3.0]))
+            fast = obstacles._few.piece_clearance(*p.tolist(), *q.tolist())
+            assert type(fast) is float
+            assert fast == obstacles._piece_clearance(p, q) == obstacles._polyline_clearance(np.stack([p, q]))
+            assert obstacles.swept_clearance(p, q) == fast == obstacles.swept_clearance_path(np.stack([p, q]))
+            crossings += bool((fast == -capsules[:, 4]).any())  # 0 - r: a step across an axis
+    assert crossings > 100  # the crossing branch was taken, not only end distances
+    assert ObstacleMap.from_capsules(rng.normal(size=(FEW_CAPSULES + 1, 5)))._few is None  # numpy beyond
 
 
 def test_ray_ranges_are_exact_on_walls_and_pillars():
