@@ -177,6 +177,11 @@ class Walls:
         self._inverse_length2 = 1.0 / np.maximum(length2, _TINY)
         self._normal = 1j * self._ab / np.sqrt(np.maximum(length2, _TINY))  # left normal; 0 for a pillar
         self.radius = self.capsules[:, 4]
+        # Built once, not per step (numpy's per-call overhead is most of a step's wall cost), in
+        # the shapes the step used to build: numpy multiplies complex (N, K) by (K,) and by
+        # (1, K) in different loops, which round differently.
+        self._a_row, self._ab_conjugate = self._a[None], self._ab.conjugate()
+        self._radius_row, self._normal_row = self.radius[None], self._normal[None]
 
     def __len__(self) -> int:
         return len(self.capsules)
@@ -184,29 +189,30 @@ class Walls:
     def axis_offsets(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each human's distance to each wall's axis (N, K) and the offset
         from the axis's nearest point to the human (N, K)."""
-        start = z[:, None] - self._a[None]
-        along = np.clip((start * self._ab.conjugate()).real * self._inverse_length2, 0.0, 1.0)
+        start = z[:, None] - self._a_row
+        along = np.clip((start * self._ab_conjugate).real * self._inverse_length2, 0.0, 1.0)
         away = start - along * self._ab
         return np.abs(away), away
 
     def outward(self, distance: np.ndarray, away: np.ndarray) -> np.ndarray:
         """Unit vectors (N, K) from the walls to the humans; on an axis, its left normal."""
-        return np.where(distance > _TINY, away / np.maximum(distance, _TINY), self._normal[None])
+        return np.where(distance > _TINY, away / np.maximum(distance, _TINY), self._normal_row)
 
-    def force(self, z: np.ndarray, radius: float, config: SocialForceConfig) -> np.ndarray:
-        """``wall_force``, (N,) complex."""
-        distance, away = self.axis_offsets(z)
-        gap = np.maximum(distance - radius - self.radius[None], 0.0)
-        amount = config.obstacle_strength * np.exp(-gap / config.obstacle_sigma)
+    def force(self, z: np.ndarray, radius: float, config: SocialForceConfig, offsets=None) -> np.ndarray:
+        """``wall_force``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
+        distance, away = self.axis_offsets(z) if offsets is None else offsets
+        gap = np.maximum(distance - radius - self._radius_row, 0.0)
+        # gap / −σ is −(gap / σ) bit for bit (IEEE division is sign-symmetric), one call fewer.
+        amount = config.obstacle_strength * np.exp(gap / -config.obstacle_sigma)
         return (amount * self.outward(distance, away)).sum(axis=1)
 
-    def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float) -> np.ndarray:
-        """``keep_out_of_walls``, (N,) complex."""
+    def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float, offsets=None) -> np.ndarray:
+        """``keep_out_of_walls``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
         end_distance, _ = self.axis_offsets(z + step * zv)
-        hits = end_distance < radius + self.radius[None]
+        hits = end_distance < radius + self._radius_row
         if not hits.any():
             return zv
-        outward = self.outward(*self.axis_offsets(z))
+        outward = self.outward(*(self.axis_offsets(z) if offsets is None else offsets))
         for k in np.flatnonzero(hits.any(axis=0)):
             inward = np.minimum((zv * outward[:, k].conjugate()).real, 0.0)
             zv = np.where(hits[:, k], zv - inward * outward[:, k], zv)
@@ -343,7 +349,7 @@ class SocialForceCrowd(Crowd):
         """v⁰: ORCA's preferred velocity towards the goal, at most v_pref, (N, 2)."""
         return _real(self._desired(_complex(human_pos), _complex(human_goals)))
 
-    def _accelerations(self, z, zv, goals, robot_pos, robot_vel) -> np.ndarray:
+    def _accelerations(self, z, zv, goals, robot_pos, robot_vel, wall_offsets=None) -> np.ndarray:
         config = self.config
         n = self.n_humans
         others, others_velocity = self._others, self._others_velocity
@@ -352,7 +358,7 @@ class SocialForceCrowd(Crowd):
         total = ((self._desired(z, goals) - zv) / config.relaxation_time
                  + _interaction(z, zv, others, others_velocity, self._reach_radii, config))
         if len(self._walls):
-            total = total + self._walls.force(z, self.human_radius, config)
+            total = total + self._walls.force(z, self.human_radius, config, wall_offsets)
         if self._together is not None:
             total = total + _group_force(z, self._together, config)
         return _limit(total, config.max_acceleration)
@@ -366,11 +372,13 @@ class SocialForceCrowd(Crowd):
     def advance(self, step: float, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         """One Euler step of ``step`` seconds: v + step·a, speed limited, kept out of walls; (N, 2)."""
         z, zv = _complex(human_pos), _complex(human_vel)
+        walls = self._walls
+        offsets = walls.axis_offsets(z) if len(walls) else None  # the force's and the keep-out's, found once
         acceleration = self._accelerations(z, zv, _complex(human_goals), np.asarray(robot_pos, dtype=float).reshape(2),
-                                           np.asarray(robot_vel, dtype=float).reshape(2))
+                                           np.asarray(robot_vel, dtype=float).reshape(2), offsets)
         velocity = _limit(zv + step * acceleration, self.max_speed)
-        if len(self._walls):
-            velocity = self._walls.keep_out(z, velocity, step, self.human_radius)
+        if offsets is not None:
+            velocity = walls.keep_out(z, velocity, step, self.human_radius, offsets)
         return _real(velocity)
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
