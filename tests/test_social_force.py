@@ -10,7 +10,7 @@ from mjcrowd.env import CrowdNavEnv
 from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
 from mjcrowd.humans.orca import preferred_velocity
 from mjcrowd.humans.social_force import (
-    SocialForceCrowd, group_force, interaction_force, keep_out_of_walls, wall_force)
+    SocialForceCrowd, _complex, _limit, _real, group_force, interaction_force, keep_out_of_walls, wall_force)
 from mjcrowd.scenarios import Scenario
 
 A, LAMBDA, GAMMA, N, N_PRIME = 5.1, 2.0, 0.35, 2.0, 3.0  # PySocialForce's defaults
@@ -343,3 +343,28 @@ def test_step_velocities_leave_the_tick_state_alone():
     crowd.velocities(*args)
     first = crowd.tick_velocities(0.0, *args)
     np.testing.assert_allclose(first, [[0.01 * 2.0, 0.0]], atol=1e-12)  # from rest (not from the 0.5 read), one tick
+
+
+def test_a_step_with_walls_is_its_force_then_its_keep_out_bit_for_bit():
+    """``advance`` finds the humans' wall offsets once for the force and the
+    keep-out; it gives what the two public steps, each finding its own, give:
+    accelerations, v + h·a at most the top speed, ``keep_out_of_walls``.
+    Random crowds beside random walls, some humans on a wall's end, some
+    steps into a wall."""
+    rng = np.random.default_rng(3)
+    kept_out = 0
+    for case in range(60):
+        walls = rng.normal(size=(int(rng.integers(1, 5)), 5)) * 2
+        walls[:, 4] = np.abs(walls[:, 4]) * 0.1
+        n = int(rng.integers(1, 11))
+        crowd = SocialForceCrowd(n, 0.3, 1.0, 0.3, walls=walls)
+        pos, vel = rng.normal(size=(n, 2)) * 2, rng.normal(size=(n, 2)) * 2
+        pos[0] = walls[0, :2] if case % 3 == 0 else pos[0]
+        goals, robot_pos, robot_vel = rng.normal(size=(n, 2)) * 4, rng.normal(size=2), rng.normal(size=2)
+        got = crowd.advance(0.25, pos, vel, goals, robot_pos, robot_vel)
+        a = crowd.accelerations(pos, vel, goals, robot_pos, robot_vel)
+        v = _real(_limit(_complex(vel) + 0.25 * _complex(a), crowd.max_speed))  # the model's complex arithmetic
+        expected = keep_out_of_walls(pos, v, 0.25, 0.3, walls)
+        np.testing.assert_array_equal(got, expected)
+        kept_out += not np.array_equal(expected, v)
+    assert kept_out > 5  # the keep-out acted, not only the force

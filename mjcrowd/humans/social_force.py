@@ -190,13 +190,15 @@ class Walls:
         """Each human's distance to each wall's axis (N, K) and the offset
         from the axis's nearest point to the human (N, K)."""
         start = z[:, None] - self._a_row
-        along = np.clip((start * self._ab_conjugate).real * self._inverse_length2, 0.0, 1.0)
+        along = ((start * self._ab_conjugate).real * self._inverse_length2).clip(0.0, 1.0)  # np.clip, less wrapping
         away = start - along * self._ab
         return np.abs(away), away
 
     def outward(self, distance: np.ndarray, away: np.ndarray) -> np.ndarray:
         """Unit vectors (N, K) from the walls to the humans; on an axis, its left normal."""
-        return np.where(distance > _TINY, away / np.maximum(distance, _TINY), self._normal_row)
+        unit = away / np.maximum(distance, _TINY)
+        np.copyto(unit, self._normal_row, where=distance <= _TINY)  # np.where's result, a call cheaper
+        return unit
 
     def force(self, z: np.ndarray, radius: float, config: SocialForceConfig, offsets=None) -> np.ndarray:
         """``wall_force``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
@@ -204,7 +206,7 @@ class Walls:
         gap = np.maximum(distance - radius - self._radius_row, 0.0)
         # gap / −σ is −(gap / σ) bit for bit (IEEE division is sign-symmetric), one call fewer.
         amount = config.obstacle_strength * np.exp(gap / -config.obstacle_sigma)
-        return (amount * self.outward(distance, away)).sum(axis=1)
+        return np.add.reduce(amount * self.outward(distance, away), axis=1)  # what .sum(axis=1) calls
 
     def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float, offsets=None) -> np.ndarray:
         """``keep_out_of_walls``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
