@@ -12,8 +12,9 @@ median CPU time (``time.process_time``) of:
 
 Rows: social force against ORCA at 5, 10 and 20 humans on CrowdNav's open
 floor (circle_crossing), then each crowd in the ``corridor`` family (two
-walls) against the same crowd on the open floor, at 10 humans. The issue's
-target: both crowds under 1.5x ORCA's open-floor step at 10 humans.
+walls) against the same crowd on the open floor, at 10 humans, with the
+crowd's share of both. The issue's target: both crowds under 1.5x ORCA's
+open-floor step at 10 humans.
 """
 
 from __future__ import annotations
@@ -98,12 +99,13 @@ def main() -> None:
         print(f"  {n:6d}  {o_step:7.3f} ms  {s_step:6.3f} ms  {s_step / o_step:5.2f}x  |  {o_crowd:7.3f} ms  "
               f"{s_crowd:7.3f} ms  {s_crowd / o_crowd:5.2f}x")
     print(f"walls (corridor, 2 capsules) against none (circle_crossing), {WALLS_AT} humans:")
-    print("  crowd          open step   corridor step   ratio   | vs ORCA open step")
+    print("  crowd          open step   corridor step   ratio   | vs ORCA open step  |  open crowd   corridor crowd")
     orca_open = ms["orca", WALLS_AT, "circle_crossing"][0]
     for crowd in CROWDS:
-        open_step, walls_step = ms[crowd, WALLS_AT, "circle_crossing"][0], ms[crowd, WALLS_AT, "corridor"][0]
+        (open_step, open_crowd), (walls_step, walls_crowd) = (ms[crowd, WALLS_AT, "circle_crossing"],
+                                                              ms[crowd, WALLS_AT, "corridor"])
         print(f"  {crowd:13s}  {open_step:7.3f} ms   {walls_step:9.3f} ms   {walls_step / open_step:5.2f}x  |  "
-              f"{walls_step / orca_open:5.2f}x")
+              f"{walls_step / orca_open:5.2f}x            |  {open_crowd:7.3f} ms   {walls_crowd:7.3f} ms")
     for key, run in runs.items():
         if run.skipped:
             print(f"{key}: skipped cases that cannot be placed: {run.skipped}")
