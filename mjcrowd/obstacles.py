@@ -206,7 +206,7 @@ class ObstacleMap:
 
     def _piece_clearance(self, p: np.ndarray, q: np.ndarray) -> float:
         """``swept_clearance_path`` of the one piece p → q (the holonomic
-        world's step) with the same arithmetic, bit for bit, in a third of
+        world's step beyond FEW_CAPSULES) with the same arithmetic, bit for bit, in a third of
         the numpy calls: the piece's ends against every axis and every
         axis's ends against the piece in one pass, and the crossing test
         from the same offsets."""
