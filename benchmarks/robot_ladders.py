@@ -38,15 +38,16 @@ def paired_rows(base_dir: Path, other_dir: Path) -> tuple[dict, dict, list[list[
                                 read_episodes(other_dir / other_row["dir"] / "episodes.jsonl").values())
         b, o = base_row["summary"], other_row["summary"]
         rows.append([base_row["name"], f"{base_row['robot_radius']:.3f} / {other_row['robot_radius']:.3f}",
-                     f"{paired.rate_a:.2f}", f"{paired.rate_b:.2f}",
-                     f"{paired.difference:+.2f} ± {paired.se:.2f}", f"{paired.p_mcnemar:.3g}",
-                     f"{b['collision_rate']:.2f} / {o['collision_rate']:.2f}",
-                     f"{b['timeout_rate']:.2f} / {o['timeout_rate']:.2f}",
+                     f"{paired.rate_a:.3f}", f"{paired.rate_b:.3f}",
+                     f"{paired.difference:+.3f} [{paired.difference - 1.96 * paired.se:+.3f}, "
+                     f"{paired.difference + 1.96 * paired.se:+.3f}]", f"{paired.p_mcnemar:.3g}",
+                     f"{b['collision_rate']:.3f} / {o['collision_rate']:.3f}",
+                     f"{b['timeout_rate']:.3f} / {o['timeout_rate']:.3f}",
                      f"{b['nav_time']:.1f} / {o['nav_time']:.1f}", str(paired.n)])
     return base, other, rows
 
 
-HEADERS = ["rung", "radius (m)", "success A", "success B", "Δ B−A ± se", "McNemar p", "collision A / B",
+HEADERS = ["rung", "radius (m)", "success A", "success B", "Δ B−A [paired 95 %]", "McNemar p", "collision A / B",
            "timeout A / B", "time (s) A / B", "cases"]
 
 
