@@ -114,6 +114,23 @@ def test_gap_and_policies_are_paired_comparisons_on_the_same_cases(tmp_path):
     assert "| 5 | MuJoCo |" not in policy_comparisons(load_gap_runs(tmp_path))
 
 
+def test_runs_in_other_families_get_their_own_rows_and_are_never_paired(tmp_path):
+    s, c = "success", "collision"
+    _fake_gap_run(tmp_path, "sacgnn_h5", "sacgnn", {"holonomic": [s, s, c], "mujoco": [s, c, c]})
+    _fake_gap_run(tmp_path, "sh-sacgnn_h5", "sh-sacgnn", {"holonomic": [s, s, s], "mujoco": [s, s, c]})
+    _fake_gap_run(tmp_path, "sh-sacgnn_corridor_h5", "sh-sacgnn", {"holonomic": [c, c, c], "mujoco": [c, c, c]})
+    spec = json.loads((tmp_path / "sh-sacgnn_corridor_h5" / "gap.json").read_text())
+    spec["env_kwargs"]["scenario"] = "corridor"
+    (tmp_path / "sh-sacgnn_corridor_h5" / "gap.json").write_text(json.dumps(spec))
+    runs = load_gap_runs(tmp_path)
+    assert sorted(r["label"] for r in runs) == ["SACGNN", "SH-SACGNN", "SH-SACGNN · corridor"]
+    table = policy_comparisons(runs)
+    # The same seeds draw other cases in the corridor: only SACGNN against SH-SACGNN on the open floor.
+    assert "corridor" not in table and table.count("| 5 | holonomic |") == 1
+    headline = write_report(tmp_path).text.split("## Headline", 1)[1].split("\n## ", 1)[0]
+    assert "| SH-SACGNN · corridor | 0.000 [" in headline and "| SH-SACGNN | 1.000 [" in headline
+
+
 def _fake_ladder_run(root, name: str, policy: str = "straight") -> None:
     """A ladder run's ladder.json, written by hand: one rung."""
     summary = summarize([_record(0, "success"), _record(1, "collision")])
@@ -335,16 +352,18 @@ def test_the_report_says_what_hit_what_where_the_runs_have_it(tmp_path):
     # Tables I/II: one of the three episodes hit a wall, in each world; MuJoCo's who hit whom.
     header, = _table_rows(text, "### Table I", "| method")
     assert header[len(PAPER_HEADERS):] == ["collision: of which obstacles", "robot→person / person→robot"]
-    holonomic, = _table_rows(text, "### Table I", "| straight to goal | holonomic")
-    mujoco, = _table_rows(text, "### Table I", "| straight to goal | MuJoCo")
+    # The row names its family, so a policy in two families never shares a row.
+    holonomic, = _table_rows(text, "### Table I", "| straight to goal · doorway | holonomic")
+    mujoco, = _table_rows(text, "### Table I", "| straight to goal · doorway | MuJoCo")
     assert holonomic[-2:] == [f"{1 / 3:.3f}", "-"] and mujoco[-2:] == [f"{1 / 3:.3f}", "1 / 2"]
     # The gap table and the per-scenario table carry them too.
     gap_header, = _table_rows(text, "## The sim-to-real gap", "| policy")
-    gap_row, = _table_rows(text, "## The sim-to-real gap", "| straight to goal")
+    gap_row, = _table_rows(text, "## The sim-to-real gap", "| straight to goal · doorway")
     assert gap_header[len(GAP_HEADERS):] == ["MuJoCo collisions: of which obstacles",
                                              "MuJoCo who hit whom: robot→person / person→robot"]
     assert gap_row[-2:] == [f"{1 / 3:.3f}", "1 / 2"]
     scenario, = _table_rows(text, "## Per scenario family", "| doorway")
+    assert scenario[1] == "straight to goal"  # the family has its own column there
     assert scenario[3:] == ["0.333 [0.061, 0.792]", f"{2 / 3:.3f}", f"{1 / 3:.3f}",
                             "0.333 [0.061, 0.792]", f"{2 / 3:.3f}", f"{1 / 3:.3f}", "1 / 2"]
     # Runs written before the keys: the tables they always had, column for column.

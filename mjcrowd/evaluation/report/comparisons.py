@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 
+from mjcrowd.evaluation.report.scenarios import scenario_of
 from mjcrowd.evaluation.report.labels import FAMILY, WORLD_NAMES
 from mjcrowd.evaluation.report.sources import GapEpisodes
 from mjcrowd.evaluation.report.tables import markdown, paired_change
@@ -53,8 +54,10 @@ def comparison_rows(runs: list[dict], baseline: str | None = None,
         check_baseline(runs, baseline)
     episodes = episodes or GapEpisodes()
     rows = []
-    for humans in sorted({r["humans"] for r in runs}):
-        members = [r for r in runs if r["humans"] == humans]
+    # Pairs only within one crowd size and one scenario family: other
+    # families draw other cases from the same seeds.
+    for humans, scenario in sorted({(r["humans"], scenario_of(r)) for r in runs}):
+        members = [r for r in runs if r["humans"] == humans and scenario_of(r) == scenario]
         pairs = _pairs(members, baseline)
         for world, world_name in WORLD_NAMES.items():
             for a, b in pairs:

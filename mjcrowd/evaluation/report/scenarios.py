@@ -4,6 +4,8 @@ circle crossing are present."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from mjcrowd.evaluation.report import collisions
 from mjcrowd.evaluation.report.labels import WORLD_NAMES
 from mjcrowd.evaluation.report.tables import Table
@@ -13,7 +15,18 @@ DEFAULT_SCENARIO = "circle_crossing"  # EnvConfig's default: a spec without the 
 
 
 def scenario_of(run: dict) -> str:
-    return run["env_kwargs"].get("scenario", DEFAULT_SCENARIO)
+    """The family a run played: its scenario file's stem, or its ``--scenario``."""
+    env_kwargs = run.get("env_kwargs") or {}
+    if env_kwargs.get("scenario_file"):
+        return Path(env_kwargs["scenario_file"]).stem
+    return env_kwargs.get("scenario") or DEFAULT_SCENARIO
+
+
+def scenario_label(label: str, run: dict) -> str:
+    """A row label that names the family when it is not CrowdNav's circle
+    crossing, so that runs of one policy in two families never share a row."""
+    scenario = scenario_of(run)
+    return label if scenario == DEFAULT_SCENARIO else f"{label} · {scenario}"
 
 
 def scenario_table(runs: list[dict]) -> Table | None:
@@ -34,5 +47,5 @@ def scenario_table(runs: list[dict]) -> Table | None:
                       *([collisions.obstacle_cell(s)] if obstacles else [])]
         if who:
             cells.append(collisions.who_hit_whom_cell(run["summaries"]["mujoco"]))
-        rows.append([scenario_of(run), run["label"], str(run["humans"]), *cells])
+        rows.append([scenario_of(run), run.get("policy_label", run["label"]), str(run["humans"]), *cells])
     return Table("Per scenario family", headers, rows)

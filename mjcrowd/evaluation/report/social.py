@@ -60,7 +60,7 @@ def _rows(runs: list[dict], ladders: list[dict]) -> list[list[str]]:
     for run in runs:
         for world in WORLD_NAMES:
             records = _records(Path(run["dir"]) / world / EPISODES_FILE)
-            rows.append(social_row(run["label"], WORLD_NAMES[world], records))
+            rows.append(social_row(f"{run['label']} ({run['humans']} humans)", WORLD_NAMES[world], records))
     for ladder in ladders:
         for rung in ladder["rungs"]:
             if rung["same_as"] is None and "path" in ladder:

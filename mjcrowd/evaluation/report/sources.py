@@ -18,6 +18,7 @@ from mjcrowd.evaluation.records import (
     EPISODES_FILE, GAP_FILE, LADDER_FILE, SPEC_FILE, SUMMARY_FILE, read_episode_file)
 from mjcrowd.evaluation.report import schema
 from mjcrowd.evaluation.report.labels import ladder_label, policy_label, policy_rank
+from mjcrowd.evaluation.report.scenarios import scenario_label
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +68,8 @@ def load_gap_runs(directory: str | Path, skipped: list[Skipped] | None = None) -
     for path in gap_files(directory):
         run = _read_json(path, schema.gap_problem, skipped)
         if run is not None:
-            run["label"] = policy_label(run["policy"], run["policy_kwargs"])
+            run["policy_label"] = policy_label(run["policy"], run["policy_kwargs"])
+            run["label"] = scenario_label(run["policy_label"], run)
             run["humans"] = run["env_kwargs"].get("n_humans", 5)
             run["dir"] = str(path.parent)
             runs.append(run)
@@ -94,7 +96,8 @@ def load_eval_runs(directory: str | Path, skipped: list[Skipped] | None = None) 
         spec = _read_json(path.parent / SPEC_FILE, schema.eval_spec_problem, skipped)
         summary = _read_json(path, schema.summary_problem, skipped) if spec is not None else None
         if spec is not None and summary is not None:
-            runs.append({**spec, "summary": summary, "label": policy_label(spec["policy"], spec["policy_kwargs"]),
+            runs.append({**spec, "summary": summary,
+                         "label": scenario_label(policy_label(spec["policy"], spec["policy_kwargs"]), spec),
                          "humans": spec["env_kwargs"].get("n_humans", 5), "dir": str(path.parent)})
     return sorted(runs, key=lambda run: (run["humans"], policy_rank(run["policy"]), run["label"]))
 
