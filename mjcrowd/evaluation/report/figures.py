@@ -72,7 +72,7 @@ def plot_ladder(runs: list[dict], path: str | Path) -> Path:
         what = "single factors on bare MuJoCo" if mode == "factors" else "the sim-to-real ladder"
         ax.set_title(f"{what}: {humans} humans, {'/'.join(map(str, cases))} cases", fontsize=10)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower left")
+        ax.legend(fontsize=7, loc="best")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
