@@ -129,6 +129,11 @@ def test_runs_in_other_families_get_their_own_rows_and_are_never_paired(tmp_path
     assert "corridor" not in table and table.count("| 5 | holonomic |") == 1
     headline = write_report(tmp_path).text.split("## Headline", 1)[1].split("\n## ", 1)[0]
     assert "| SH-SACGNN · corridor | 0.000 [" in headline and "| SH-SACGNN | 1.000 [" in headline
+    # Humans who react are named too: they are not the protocol's.
+    spec["env_kwargs"].update(crowd="social-force", robot_visible=True)
+    (tmp_path / "sh-sacgnn_corridor_h5" / "gap.json").write_text(json.dumps(spec))
+    assert "SH-SACGNN · corridor · social-force humans · humans see the robot" in [
+        r["label"] for r in load_gap_runs(tmp_path)]
 
 
 def _fake_ladder_run(root, name: str, policy: str = "straight") -> None:

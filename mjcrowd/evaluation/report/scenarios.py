@@ -23,10 +23,19 @@ def scenario_of(run: dict) -> str:
 
 
 def scenario_label(label: str, run: dict) -> str:
-    """A row label that names the family when it is not CrowdNav's circle
-    crossing, so that runs of one policy in two families never share a row."""
-    scenario = scenario_of(run)
-    return label if scenario == DEFAULT_SCENARIO else f"{label} · {scenario}"
+    """A row label that names what differs from CrowdNav's protocol: the family
+    when it is not circle crossing, and humans who react (another crowd model,
+    or ORCA humans who see the robot), so such runs never share a row with the
+    protocol's."""
+    env_kwargs = run.get("env_kwargs") or {}
+    parts = [label]
+    if scenario_of(run) != DEFAULT_SCENARIO:
+        parts.append(scenario_of(run))
+    if env_kwargs.get("crowd", "orca") != "orca":
+        parts.append(f"{env_kwargs['crowd']} humans")
+    if env_kwargs.get("robot_visible"):
+        parts.append("humans see the robot")
+    return " · ".join(parts)
 
 
 def scenario_table(runs: list[dict]) -> Table | None:
