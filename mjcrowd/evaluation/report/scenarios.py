@@ -56,5 +56,7 @@ def scenario_table(runs: list[dict]) -> Table | None:
                       *([collisions.obstacle_cell(s)] if obstacles else [])]
         if who:
             cells.append(collisions.who_hit_whom_cell(run["summaries"]["mujoco"]))
-        rows.append([scenario_of(run), run.get("policy_label", run["label"]), str(run["humans"]), *cells])
+        # The family has its own column: the label without it (what else differs stays).
+        label = run["label"].replace(f" · {scenario_of(run)}", "", 1)
+        rows.append([scenario_of(run), label, str(run["humans"]), *cells])
     return Table("Per scenario family", headers, rows)
