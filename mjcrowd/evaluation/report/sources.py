@@ -68,8 +68,7 @@ def load_gap_runs(directory: str | Path, skipped: list[Skipped] | None = None) -
     for path in gap_files(directory):
         run = _read_json(path, schema.gap_problem, skipped)
         if run is not None:
-            run["policy_label"] = policy_label(run["policy"], run["policy_kwargs"])
-            run["label"] = scenario_label(run["policy_label"], run)
+            run["label"] = scenario_label(policy_label(run["policy"], run["policy_kwargs"]), run)
             run["humans"] = run["env_kwargs"].get("n_humans", 5)
             run["dir"] = str(path.parent)
             runs.append(run)
