@@ -40,17 +40,23 @@ def _policies() -> list[tuple[str, int, str | None]]:
     return [("orca", 5, None), ("orca", 10, None), *sorted(shipped)]
 
 
+# ``yaw_rate`` is the heading's change over the last step / dt: the hashed headings fix it.
+DERIVED_KEYS = frozenset({"yaw_rate"})
+
+
 def fingerprint(env: CrowdNavEnv, policy, seed: int = CASE_SEED, steps: int = PREFIX) -> tuple:
     """(event after the prefix, steps played, sha256 of the float64 actions,
     sha256 of every observation's arrays in key order), digests cut to 16 hex.
     Empty entries (``obstacles`` (0, 5) on a floor without walls) carry no
-    value and are left out, so adding one does not read as a changed episode."""
+    value and are left out, so adding one does not read as a changed episode;
+    so are entries added after the reference and derived from what it hashes
+    (``DERIVED_KEYS``)."""
     obs, _ = env.reset(seed=seed)
     policy.reset(np.random.default_rng(seed))
     actions, seen, event = [], hashlib.sha256(), "running"
     for _ in range(steps):
         for key in sorted(obs):
-            if np.size(obs[key]) == 0:
+            if np.size(obs[key]) == 0 or key in DERIVED_KEYS:
                 continue
             seen.update(key.encode())
             seen.update(np.ascontiguousarray(obs[key]).tobytes())

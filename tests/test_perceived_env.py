@@ -108,7 +108,7 @@ def test_a_delay_of_one_step_returns_the_previous_steps_view(perception):
     plain = _run(CrowdNavEnv(n_humans=5, perception=perception), 1004)
     late = _run(CrowdNavEnv(n_humans=5, perception=perception, observation_delay=0.25), 1004)
     assert len(plain) == len(late)
-    keys = ("robot", "humans", "humans_mask", "heading")
+    keys = ("robot", "humans", "humans_mask", "heading", "yaw_rate")
     assert _same_obs(late[0][0], plain[0][0], keys) and _same_obs(late[1][0], plain[0][0], keys)
     for k in range(2, len(plain)):
         assert _same_obs(late[k][0], plain[k - 1][0], keys), k
@@ -178,7 +178,7 @@ def test_the_rolling_history_is_the_ground_truth_timeline_bit_for_bit(history_le
     radii = np.concatenate([[0.3], np.full(n, 0.3)])
     general = ViewTimeline(n, history_len, samples_per_step=1, delay_samples=0, dt=0.25, radii=radii,
                            fixed_identities=True)
-    rolling = RollingHistory(n, history_len, radii)
+    rolling = RollingHistory(n, history_len, radii, dt=0.25)
     for episode in range(2):
         general.reset()
         rolling.reset()
@@ -191,8 +191,44 @@ def test_the_rolling_history_is_the_ground_truth_timeline_bit_for_bit(history_le
             assert got.tobytes() == want.tobytes() and got.shape == want.shape
             np.testing.assert_array_equal(got_mask, want_mask)
             assert got_heading == want_heading
+            assert rolling.yaw_rate() == general.yaw_rate()
     got[:] = 0.0  # fresh arrays: a caller's edits do not reach the history
     assert rolling.vectors()[0].tobytes() == want.tobytes()
+
+
+def test_the_yaw_rate_is_the_heading_change_over_the_step_before_the_view():
+    n, radii = 1, np.full(2, 0.3)
+    delayed = ViewTimeline(n, 3, samples_per_step=5, delay_samples=5, dt=0.25, radii=radii, fixed_identities=True)
+    rolling = RollingHistory(n, 3, radii, dt=0.25)
+    zero = np.zeros(2)
+    # Headings 3.0, then across the ±pi cut to -3.0: a turn of +0.283 rad, not -6 rad.
+    headings = [3.0] * 5 + [-3.0] * 6
+    for k, heading in enumerate(headings):
+        delayed.record(zero, zero, heading, np.zeros((n, 2)), np.zeros((n, 2)), np.arange(n))
+        if k < 10:  # the view (a step behind the newest) has no whole step before it yet
+            assert delayed.yaw_rate() == 0.0
+    # The view is sample 5 (heading -3.0); a step before it, sample 0 (3.0).
+    assert delayed.yaw_rate() == pytest.approx((2 * np.pi - 6.0) / 0.25)
+    rolling.record(zero, zero, 3.0, np.zeros((n, 2)), np.zeros((n, 2)))
+    assert rolling.yaw_rate() == 0.0  # the first sample: at rest
+    rolling.record(zero, zero, -3.0, np.zeros((n, 2)), np.zeros((n, 2)))
+    assert rolling.yaw_rate() == pytest.approx((2 * np.pi - 6.0) / 0.25)
+    rolling.reset()
+    rolling.record(zero, zero, 1.0, np.zeros((n, 2)), np.zeros((n, 2)))
+    assert rolling.yaw_rate() == 0.0  # a new episode starts at rest
+
+
+def test_the_observation_yaw_rate_follows_the_heading():
+    env = CrowdNavEnv(world="unicycle", n_humans=1)
+    obs, _ = env.reset(options={"case_seed": 0})
+    assert obs["yaw_rate"][0] == 0.0
+    for _ in range(3):
+        before = obs["heading"][0]
+        obs, *_ = env.step(np.array([0.2, 0.0]))  # a point to the right: the base turns towards it
+        want = (obs["heading"][0] - before + np.pi) % (2 * np.pi) - np.pi
+        assert obs["yaw_rate"][0] == pytest.approx(want / 0.25)
+        assert env.observation_space["yaw_rate"].contains(obs["yaw_rate"])
+    assert obs["yaw_rate"][0] < 0  # facing +y, turning to +x is clockwise
 
 
 def test_the_protocol_observation_takes_the_rolling_history_and_the_others_the_timeline():

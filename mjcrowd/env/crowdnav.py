@@ -62,6 +62,8 @@ class CrowdNavEnv(gym.Env):
     - ``v_pref``: (1,) the robot's preferred (and maximum) speed;
     - ``heading``: (1,) the robot's heading (in the holonomic world: the
       direction of its last non-zero velocity);
+    - ``yaw_rate``: (1,) rad/s, CCW, the robot's heading change over the
+      control step before the observation, / Δt (0 at the first one);
     - ``obstacles``: (K, 5) the static obstacles as capsules, world frame:
       [x1, y1, x2, y2, r], a segment swept by radius r (a wall: its axis and
       half its thickness; a pillar: x1 = x2, y1 = y2 and its radius;
@@ -172,6 +174,7 @@ class CrowdNavEnv(gym.Env):
                 "goal": spaces.Box(-big, big, (2,), np.float64),
                 "v_pref": spaces.Box(0.0, big, (1,), np.float64),
                 "heading": spaces.Box(-np.pi, np.pi, (1,), np.float64),
+                "yaw_rate": spaces.Box(-np.pi / config.dt, np.pi / config.dt, (1,), np.float64),
             }
         )
         self._obstacle_slots = k = obstacle_slots(config)

@@ -21,6 +21,10 @@ once per control step without delay (the protocol's default): the same
 vectors, bit for bit, as one array each sample shifts, so that such a step
 pays for no identities, gathers or delay (``tests/test_perceived_env.py``).
 
+Both give the robot's ``yaw_rate`` at the view too: its heading change
+over the control step before it, / Δt (a finite difference, so that every
+world, delay and pose estimate gives it the same way).
+
 Empty slots (``humans_mask`` False) hold a human at rest at
 ``EMPTY_SLOT_POSITION``, 500 m beyond any arena and inside the observation
 bound: a policy that ignores the mask sees a far, still human.
@@ -29,6 +33,8 @@ bound: a policy that ignores the mask sees a far, still human.
 from __future__ import annotations
 
 import numpy as np
+
+from mjcrowd.geometry import wrap_angle
 
 # Column layout of one history vector.
 PREV_X, PREV_Y, VEL_X, VEL_Y, RADIUS, POS_X, POS_Y = range(7)
@@ -119,6 +125,16 @@ class ViewTimeline:
             out[1:][~mask] = empty
         return out, mask, float(self._headings[view % size])
 
+    def yaw_rate(self) -> float:
+        """The robot's mean turn rate over the control step before the view
+        (rad/s, CCW): its heading change over that step / Δt; 0 before a
+        whole step has passed, as the history is at rest then."""
+        view, s = self.view_index, self.samples_per_step
+        if view < s:
+            return 0.0
+        size = self._capacity
+        return wrap_angle(self._headings[view % size] - self._headings[(view - s) % size]) / self.dt
+
     def _view_rows(self, view: int) -> tuple:
         """Rows of the ring to gather for ``view``, cached: they repeat with the ring."""
         size, s, H = self._capacity, self.samples_per_step, self.history_len
@@ -156,13 +172,13 @@ class RollingHistory:
     slot always holds its human, so ``record``'s identities are not read.
     """
 
-    def __init__(self, n_humans: int, history_len: int, radii: np.ndarray) -> None:
+    def __init__(self, n_humans: int, history_len: int, radii: np.ndarray, dt: float) -> None:
         self.n_agents = n_humans + 1
-        self.history_len = history_len
+        self.history_len, self.dt = history_len, dt
         self._data = np.zeros((self.n_agents, history_len, VECTOR_SIZE))
         self._data[:, :, RADIUS] = np.asarray(radii, dtype=float)[:, None]
         self._mask = np.ones(n_humans, dtype=bool)
-        self._heading = 0.0
+        self._heading = self._previous_heading = 0.0
         self.count = 0  # samples since reset
 
     def reset(self) -> None:
@@ -184,6 +200,7 @@ class RollingHistory:
             newest[:, PREV_X:PREV_Y + 1] = newest[:, POS_X:POS_Y + 1]
             data[:, :-1] = newest[:, None]
             data[:, :-1, VEL_X:VEL_Y + 1] = 0.0
+        self._previous_heading = self._heading if self.count else float(robot_heading)
         self._heading = float(robot_heading)
         self.count += 1
 
@@ -192,3 +209,7 @@ class RollingHistory:
         if self.count == 0:
             raise RuntimeError("RollingHistory.vectors before any sample")
         return self._data.copy(), self._mask.copy(), self._heading
+
+    def yaw_rate(self) -> float:
+        """As ``ViewTimeline.yaw_rate``: the heading change over the last step / Δt."""
+        return wrap_angle(self._heading - self._previous_heading) / self.dt

@@ -2,7 +2,7 @@
 
 ``Sensing`` samples the world every ``sample_period`` into a
 ``ViewTimeline`` (``mjcrowd.env.observation``) and builds the observation's
-``robot``, ``humans``, ``humans_mask`` and ``heading`` from the view
+``robot``, ``humans``, ``humans_mask``, ``heading`` and ``yaw_rate`` from the view
 ``observation_delay`` seconds old.
 
 Ground truth (``EnvConfig.perception=None``): a sample is the world's state,
@@ -207,7 +207,7 @@ class Sensing:
         # the plain rolling history, and the step's state recorded as it is.
         self._truth_per_step = perception is None and self.samples_per_step == 1 and delay == 0
         if self._truth_per_step:
-            self.timeline = RollingHistory(n, config.history_len, radii)
+            self.timeline = RollingHistory(n, config.history_len, radii, dt)
         else:
             self.timeline = ViewTimeline(n, config.history_len, self.samples_per_step, delay, dt, radii,
                                          fixed_identities=perception is None)
@@ -298,7 +298,7 @@ class Sensing:
     def observation(self) -> dict[str, np.ndarray]:
         vectors, mask, heading = self.timeline.vectors()
         return {"robot": vectors[0], "humans": vectors[1:], "humans_mask": mask,
-                "heading": np.array([wrap_angle(heading)])}
+                "heading": np.array([wrap_angle(heading)]), "yaw_rate": np.array([self.timeline.yaw_rate()])}
 
     def info(self) -> dict | None:
         """The episode's tracking totals so far (None with ground truth)."""

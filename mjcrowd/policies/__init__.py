@@ -18,7 +18,8 @@ from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
 from mjcrowd.registry import Registry, distribution_of
 
-SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn")
+# The paper's three and the kinodynamic variant (``networks.KINODYNAMIC_VARIANTS``), which reads the heading too.
+SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn", "sh-sacgnn-kd")
 # CrowdNav's value-based planners (mjcrowd.policies.value_policy).
 VALUE_BASED = ("sarl", "rgl")
 TRAINED = SACGNN_FAMILY + VALUE_BASED

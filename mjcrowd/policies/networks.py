@@ -30,7 +30,15 @@ from mjcrowd.config import CONTROL_DT, HISTORY_LEN, V_PREF
 from mjcrowd.env.observation import VECTOR_SIZE
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
-VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn")
+# The paper's three, and a variant of this project's: "sh-sacgnn-kd" (kinodynamic) is SH-SACGNN with the
+# robot's heading and turn over the last step added to the hidden input (issue 25, item 5); the paper's stay as
+# they are.
+VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd")
+KINODYNAMIC_VARIANTS = ("sh-sacgnn-kd",)
+# The hidden input: [goal (2), v_pref (1)], and for the kinodynamic variant also
+# [cos heading, sin heading, yaw_rate·Δt] (``mjcrowd.policies.features``).
+HIDDEN_SIZE = 3
+KINODYNAMIC_SIZE = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,11 +73,20 @@ class NetworkConfig:
 
     @property
     def uses_selection(self) -> bool:
-        return self.variant == "sh-sacgnn"
+        return self.variant in ("sh-sacgnn", "sh-sacgnn-kd")
+
+    @property
+    def kinodynamic(self) -> bool:
+        """The hidden input also carries the robot's heading and last turn."""
+        return self.variant in KINODYNAMIC_VARIANTS
+
+    @property
+    def hidden_dim(self) -> int:
+        return HIDDEN_SIZE + (KINODYNAMIC_SIZE if self.kinodynamic else 0)
 
     @property
     def state_dim(self) -> int:
-        return self.attention_dim + 3  # robot node ⊕ [goal (2), v_pref (1)]
+        return self.attention_dim + self.hidden_dim  # robot node ⊕ the hidden input
 
 
 def mlp(sizes: list[int], out_activation: bool = False) -> nn.Sequential:
@@ -133,7 +150,7 @@ class StateEncoder(nn.Module):
 
     def forward(self, agents: torch.Tensor, hidden: torch.Tensor,
                 mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """agents (B, 1+N, H, 7) with the robot first, hidden (B, 3) = [goal, v_pref],
+        """agents (B, 1+N, H, 7) with the robot first, hidden (B, hidden_dim) = [goal, v_pref(, kinodynamic)],
         ``mask`` (B, 1+N) bool or None (all present). Returns the state
         feature (B, state_dim) and the robot's attention over all agents (B, 1+N)."""
         nodes, attention = self.gnn(self.subgraph(agents), mask)

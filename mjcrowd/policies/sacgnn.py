@@ -82,7 +82,7 @@ class SacgnnPolicy(Policy):
             )
         # The inputs are rounded to float32 as in training, then widened exactly.
         batch = stack_observations([observation])
-        agents, hidden = network_inputs(batch, self.config.history_len)
+        agents, hidden = network_inputs(batch, self.config.history_len, self.config.kinodynamic)
         mask = agent_mask(batch)
         dtype = self.numerics.dtype
         out = self._net.decide(

@@ -15,13 +15,14 @@ class VecCollector(LockstepEnvs):
     ``act(observations, agents, hidden, mask) -> actions (k, 2)`` decides for
     the active envs; ``mask`` (k, 1+N) bool marks the agents present where the
     env has perception (``humans_mask``), else it is None. Transitions then
-    carry ``mask`` and ``next_mask``. Case seeds come from ``seeds`` when given (validation), else
+    carry ``mask`` and ``next_mask``. ``kinodynamic``: the hidden inputs carry
+    the heading and last turn (``features.network_inputs``). Case seeds come from ``seeds`` when given (validation), else
     they are drawn from ``rng`` in the training range (>= 2000).
     """
 
-    def __init__(self, env_kwargs: dict, n_envs: int, history_len: int) -> None:
+    def __init__(self, env_kwargs: dict, n_envs: int, history_len: int, kinodynamic: bool = False) -> None:
         super().__init__(env_kwargs, n_envs)
-        self.history_len = history_len
+        self.history_len, self.kinodynamic = history_len, kinodynamic
         self.masked = env_kwargs.get("perception") is not None
         self._returns: dict[int, float] = {}
         self._steps: dict[int, int] = {}
@@ -34,7 +35,7 @@ class VecCollector(LockstepEnvs):
         arrays, network inputs) and the episodes that ended."""
         ids = self.active_ids
         observations = [self._obs[i] for i in ids]
-        agents, hidden, mask = inputs_and_mask(observations, self.history_len, self.masked)
+        agents, hidden, mask = inputs_and_mask(observations, self.history_len, self.masked, self.kinodynamic)
         actions = np.asarray(act(observations, agents, hidden, mask), dtype=np.float64)
         next_observations, rewards, terminated, finished = [], [], [], []
         for k, i in enumerate(ids):
@@ -50,7 +51,8 @@ class VecCollector(LockstepEnvs):
                 self._finish(i)
             else:
                 self._obs[i] = obs
-        next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.history_len, self.masked)
+        next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.history_len, self.masked,
+                                                                 self.kinodynamic)
         transitions = {
             "agents": agents,
             "hidden": hidden,

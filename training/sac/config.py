@@ -13,7 +13,7 @@ import dataclasses
 import tyro
 
 from mjcrowd.config import SPLIT_SIZE, WORLDS
-from mjcrowd.policies.networks import VARIANTS
+from mjcrowd.policies.networks import VARIANTS, NetworkConfig
 from mjcrowd.rungs import RUNGS, Rung, for_policy
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
 from training.common.run_dir import default_run_dir
@@ -31,7 +31,10 @@ VALIDATION_RULES = ("selection", "mean")
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     variant: str = "sh-sacgnn"
-    """sacgnn (current state, no selection), h-sacgnn (history) or sh-sacgnn (history + selection)."""
+    """sacgnn (current state, no selection), h-sacgnn (history) or sh-sacgnn (history + selection); or
+    sh-sacgnn-kd, this project's kinodynamic variant of SH-SACGNN (the robot's heading and last turn in its hidden
+    input). Its ``init_from`` may be an SH-SACGNN checkpoint: the new inputs start with zero weights, so it starts
+    as that policy (``training.sac.widen``)."""
     n_humans: int = 5
     """Humans in the training and validation env."""
     seed: int = 0
@@ -148,11 +151,12 @@ class TrainConfig:
             at_least(name, getattr(self, name), 0)
         for name in ("il_lr", "lr", "updates_per_step"):
             positive(name, getattr(self, name))
-        require(not self.values_only or self.variant == "sh-sacgnn",
+        selects = NetworkConfig(variant=self.variant).uses_selection
+        require(not self.values_only or selects,
                 f"values_only improves the policy through the selection network, which {self.variant} has none of")
         if self.val_rule:
             choice("val_rule", self.val_rule, VALIDATION_RULES)
-            require(self.val_rule == "mean" or self.variant == "sh-sacgnn",
+            require(self.val_rule == "mean" or selects,
                     f"val_rule selection needs a selection network, which {self.variant} has none of")
         if self.actor_lr is not None:
             positive("actor_lr", self.actor_lr)

@@ -14,7 +14,8 @@ from training.common.episodes import discounted_returns, training_case_seed
 
 
 def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
-                           gamma: float, rng: np.random.Generator, progress: bool = True, demonstrator=None):
+                           gamma: float, rng: np.random.Generator, progress: bool = True, demonstrator=None,
+                           kinodynamic: bool = False):
     """ORCA episodes (or ``demonstrator``'s: anything with ``act(observation)``)
     as transitions plus each step's discounted return.
 
@@ -38,7 +39,8 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
             if term or trunc:
                 break
         outcomes[info["event"]] += 1
-        agents, hidden, mask = inputs_and_mask(observations, history_len, env_kwargs.get("perception") is not None)
+        agents, hidden, mask = inputs_and_mask(observations, history_len, env_kwargs.get("perception") is not None,
+                                               kinodynamic)
         chunks.append({
             "agents": agents[:-1], "hidden": hidden[:-1],
             "action": np.asarray(actions, np.float32), "reward": np.asarray(rewards, np.float32),

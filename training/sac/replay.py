@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from mjcrowd.atomic import atomic_write
+from mjcrowd.policies.networks import HIDDEN_SIZE
 
 _FIELDS = ("agents", "hidden", "action", "reward", "next_agents", "next_hidden", "terminated")
 # A masked buffer's extra fields: the agents present (perception rungs).
@@ -25,7 +26,8 @@ class ReplayBuffer:
     ((1+N,) bool, the agents present), as collected on a perception rung.
     """
 
-    def __init__(self, capacity: int, agents_shape: tuple[int, ...], masked: bool = False) -> None:
+    def __init__(self, capacity: int, agents_shape: tuple[int, ...], masked: bool = False,
+                 hidden_dim: int = HIDDEN_SIZE) -> None:
         self.capacity = capacity
         self.masked = masked
         self.fields = _FIELDS + (_MASK_FIELDS if masked else ())
@@ -34,8 +36,8 @@ class ReplayBuffer:
             self.next_mask = np.ones((capacity, agents_shape[0]), bool)
         self.agents = np.zeros((capacity, *agents_shape), np.float32)
         self.next_agents = np.zeros((capacity, *agents_shape), np.float32)
-        self.hidden = np.zeros((capacity, 3), np.float32)
-        self.next_hidden = np.zeros((capacity, 3), np.float32)
+        self.hidden = np.zeros((capacity, hidden_dim), np.float32)
+        self.next_hidden = np.zeros((capacity, hidden_dim), np.float32)
         self.action = np.zeros((capacity, 2), np.float32)
         self.reward = np.zeros(capacity, np.float32)
         self.terminated = np.zeros(capacity, np.float32)
@@ -101,7 +103,8 @@ class ReplayBuffer:
     def load(self, path: str | Path) -> None:
         with np.load(path) as data:
             size = int(data["size"])
-            if size > self.capacity or data["agents"].shape[1:] != self.agents.shape[1:]:
+            if (size > self.capacity or data["agents"].shape[1:] != self.agents.shape[1:]
+                    or data["hidden"].shape[1:] != self.hidden.shape[1:]):
                 raise ValueError(f"replay file {path} does not fit this buffer")
             if ("mask" in data) != self.masked:
                 raise ValueError(f"replay file {path} is {'' if 'mask' in data else 'un'}masked, this buffer is not")

@@ -24,7 +24,8 @@ import torch
 from tqdm import tqdm
 
 from mjcrowd.config import HISTORY_LEN
-from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, network_config_to_dict, save_checkpoint
+from mjcrowd.policies.checkpoint import (CheckpointError, load_checkpoint, network_config_from_dict,
+                                       network_config_to_dict, save_checkpoint)
 from mjcrowd.policies.decision_rules import default_rule
 from mjcrowd.policies.features import inputs_and_mask
 from mjcrowd.policies.networks import NetworkConfig
@@ -36,6 +37,7 @@ from training.sac.collector import VecCollector
 from training.sac.config import RESUMABLE, TrainConfig
 from training.sac.imitation import collect_demonstrations, pretrain
 from training.sac.replay import ReplayBuffer
+from training.sac.widen import can_widen, widen_weights
 
 # Validation decisions draw from their own stream, the same at every validation.
 _VALIDATION_SEED = 12345
@@ -70,7 +72,8 @@ class Trainer(TrainingRun):
         self.rng = np.random.default_rng(config.seed)
         self.generator = torch.Generator().manual_seed(config.seed)
         agents_shape = (config.n_humans + 1, self.network_config.history_len, 7)
-        self.replay = ReplayBuffer(config.replay_size, agents_shape, masked=rung.perception is not None)
+        self.replay = ReplayBuffer(config.replay_size, agents_shape, masked=rung.perception is not None,
+                                   hidden_dim=self.network_config.hidden_dim)
 
     # -- run directory, checkpoints -------------------------------------------
 
@@ -120,12 +123,18 @@ class Trainer(TrainingRun):
             raise CheckpointError(f"{path} is not a training checkpoint (it has no critics); pass a run's "
                                   "latest.pt, or start fresh critics on its actor with --critic-warmup N, "
                                   "--value-pretrain-episodes N or --values-only")
-        self._check_network(path, payload)
+        weights = payload["model"]
+        loaded = network_config_from_dict(payload["network"])
+        if can_widen(loaded, self.network_config):
+            # The variant starts as the SH-SACGNN policy it loads: zero weights on its new inputs.
+            weights = widen_weights(weights, loaded, self.network_config)
+        else:
+            self._check_network(path, payload)
         fresh = self.agent.model.state_dict()
-        missing = [k for k in fresh if k not in payload["model"] and not k.startswith("critic.")]
+        missing = [k for k in fresh if k not in weights and not k.startswith("critic.")]
         if missing:
             raise CheckpointError(f"{path} lacks {len(missing)} policy weights (e.g. {missing[0]})")
-        self.agent.model.load_state_dict({**fresh, **payload["model"]})
+        self.agent.model.load_state_dict({**fresh, **weights})
         self.agent.sync_target()
         if self.config.value_pretrain_episodes:
             self._pretrain_values()
@@ -135,11 +144,12 @@ class Trainer(TrainingRun):
         the critics and the selection network regress their discounted returns."""
         c = self.config
         t0 = time.time()
-        demonstrator = _SingleObservation(self._act(False, self.generator), self.network_config.history_len,
-                                          self.replay.masked)
+        net = self.network_config
+        demonstrator = _SingleObservation(self._act(False, self.generator), net.history_len, self.replay.masked,
+                                          net.kinodynamic)
         demos, returns, outcomes = collect_demonstrations(
-            self.env_kwargs, c.value_pretrain_episodes, 0.0, self.network_config.history_len, c.gamma, self.rng,
-            demonstrator=demonstrator)
+            self.env_kwargs, c.value_pretrain_episodes, 0.0, net.history_len, c.gamma, self.rng,
+            demonstrator=demonstrator, kinodynamic=net.kinodynamic)
         collect_s = time.time() - t0
         for start in range(0, len(returns), 4096):
             self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
@@ -213,7 +223,8 @@ class Trainer(TrainingRun):
     def validate(self) -> dict:
         """The first ``val_cases`` validation cases with the deployable policy."""
         n = self.config.val_cases
-        collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len)
+        collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len,
+                                 self.network_config.kinodynamic)
         collector.start(n, self.rng, validation_seeds(n))
         rule = self.config.val_rule or default_rule(self.network_config.uses_selection)
         act = self._act(rule == "mean", torch.Generator().manual_seed(_VALIDATION_SEED))
@@ -231,7 +242,8 @@ class Trainer(TrainingRun):
             return
         t0 = time.time()
         demos, returns, outcomes = collect_demonstrations(
-            self.env_kwargs, c.il_episodes, c.il_safety_space, self.network_config.history_len, c.gamma, self.rng)
+            self.env_kwargs, c.il_episodes, c.il_safety_space, self.network_config.history_len, c.gamma, self.rng,
+            kinodynamic=self.network_config.kinodynamic)
         collect_s = time.time() - t0
         for start in range(0, len(returns), 4096):
             self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
@@ -252,7 +264,8 @@ class Trainer(TrainingRun):
         remaining = c.rl_episodes - self.state["episodes"]
         if remaining <= 0:
             return
-        collector = VecCollector(self.env_kwargs, min(c.n_envs, remaining), self.network_config.history_len)
+        collector = VecCollector(self.env_kwargs, min(c.n_envs, remaining), self.network_config.history_len,
+                                 self.network_config.kinodynamic)
         collector.start(remaining, self.rng)
         act = self._act(False, self.generator)
         recent = deque(maxlen=c.log_interval)
@@ -307,9 +320,9 @@ class _SingleObservation:
     """A batched ``act(observations, agents, hidden, mask)`` as a policy of one
     observation (what ``collect_demonstrations`` steps)."""
 
-    def __init__(self, act, history_len: int, masked: bool) -> None:
-        self._act, self._history_len, self._masked = act, history_len, masked
+    def __init__(self, act, history_len: int, masked: bool, kinodynamic: bool = False) -> None:
+        self._act, self._history_len, self._masked, self._kinodynamic = act, history_len, masked, kinodynamic
 
     def act(self, observation):
-        agents, hidden, mask = inputs_and_mask([observation], self._history_len, self._masked)
+        agents, hidden, mask = inputs_and_mask([observation], self._history_len, self._masked, self._kinodynamic)
         return self._act([observation], agents, hidden, mask)[0]
