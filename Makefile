@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-real-h5 finetune-footprint \
+.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
@@ -23,6 +23,7 @@ help:
 	@echo "make train     train SH-SACGNN at 5 humans (paper schedule); ARGS='--resume' etc. pass through"
 	@echo "make finetune  fine-tune that run in the MuJoCo world (FROM=runs/.../latest.pt)"
 	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN in MuJoCo at 10 humans / on the real rung at 5 (SEED=0)"
+	@echo "make finetune-kd-mujoco-h10  the kinodynamic variant sh-sacgnn-kd with finetune-mujoco-h10's recipe (SEED=0)"
 	@echo "make finetune-footprint  fine-tune a shipped holonomic checkpoint at the chassis's 0.422 m radius (VARIANT=sacgnn HUMANS=5)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
@@ -164,6 +165,13 @@ VALUE_PRETRAIN := --value-pretrain-episodes 150 --value-pretrain-epochs 20 --lr 
 	--threads 1 --seed $(SEED)
 finetune-mujoco-h10: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --world mujoco --rl-episodes 1200 \
+		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
+		--freeze-encoder --actor-anchor 0.1 --alpha 0.01 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
+
+# The kinodynamic variant (issue 25, item 5): O's recipe with the heading and the last turn in the hidden input,
+# its new inputs' weights starting at 0 so that it starts as sh-sacgnn_h10.pt (docs/experiments/kinodynamic-variant.md).
+finetune-kd-mujoco-h10: install
+	$(PY) -m training.train --variant sh-sacgnn-kd --n-humans 10 --world mujoco --rl-episodes 1200 \
 		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
 		--freeze-encoder --actor-anchor 0.1 --alpha 0.01 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
 

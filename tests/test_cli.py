@@ -241,7 +241,7 @@ def test_rule_flags_reach_the_policy_only_when_given(capsys):
     for policy in ("sarl", "rgl"):
         assert f"--rule: {policy} takes no decision rule" in _refused([*eval_, "--policy", policy, "--rule", "mean"],
                                                                        capsys)
-    assert "--rule is for sh-sacgnn, h-sacgnn, sacgnn; orca takes none" in _refused(
+    assert "--rule is for sh-sacgnn, h-sacgnn, sacgnn, sh-sacgnn-kd, sh-sacgnn-obs; orca takes none" in _refused(
         [*eval_, "--policy", "orca", "--rule", "mean"], capsys)
     assert "--turn-cost is for --rule turn-aware, not --rule selection" in _refused(
         [*eval_, "--policy", "sh-sacgnn", "--rule", "selection", "--turn-cost", "1"], capsys)

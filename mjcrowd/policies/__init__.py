@@ -18,8 +18,9 @@ from mjcrowd.policies.orca import OrcaPolicy
 from mjcrowd.policies.straight import StraightToGoalPolicy
 from mjcrowd.registry import Registry, distribution_of
 
-# The paper's three and the kinodynamic variant (``networks.KINODYNAMIC_VARIANTS``), which reads the heading too.
-SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn", "sh-sacgnn-kd")
+# The paper's three and this project's variants (``mjcrowd.policies.networks.VARIANTS``): kinodynamic (the
+# heading too) and obstacle-aware (the walls as graph nodes).
+SACGNN_FAMILY = ("sh-sacgnn", "h-sacgnn", "sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
 # CrowdNav's value-based planners (mjcrowd.policies.value_policy).
 VALUE_BASED = ("sarl", "rgl")
 TRAINED = SACGNN_FAMILY + VALUE_BASED

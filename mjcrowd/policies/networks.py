@@ -30,15 +30,38 @@ from mjcrowd.config import CONTROL_DT, HISTORY_LEN, V_PREF
 from mjcrowd.env.observation import VECTOR_SIZE
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
-# The paper's three, and a variant of this project's: "sh-sacgnn-kd" (kinodynamic) is SH-SACGNN with the
-# robot's heading and turn over the last step added to the hidden input (issue 25, item 5); the paper's stay as
-# they are.
-VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd")
+# The paper's three, and two variants of this project's (the paper's stay as they are):
+# - "sh-sacgnn-kd" (kinodynamic): SH-SACGNN with the robot's heading and turn over the last step added to the
+#   hidden input (issue 25, item 5);
+# - "sh-sacgnn-obs" (obstacle-aware): SH-SACGNN whose graph also holds the nearest points of the static
+#   obstacles as nodes at rest, flagged by an extra vector column (issue 24, item 5).
+VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
 KINODYNAMIC_VARIANTS = ("sh-sacgnn-kd",)
+OBSTACLE_VARIANTS = ("sh-sacgnn-obs",)
+# Graph nodes for obstacles: the nearest points of the OBSTACLE_NODES nearest capsules whose surface is within
+# OBSTACLE_NODE_RANGE of the robot's centre (``mjcrowd.policies.features.obstacle_points``).
+OBSTACLE_NODES = 4
+OBSTACLE_NODE_RANGE = 3.0  # m
 # The hidden input: [goal (2), v_pref (1)], and for the kinodynamic variant also
 # [cos heading, sin heading, yaw_rate·Δt] (``mjcrowd.policies.features``).
 HIDDEN_SIZE = 3
 KINODYNAMIC_SIZE = 3
+
+
+@dataclasses.dataclass(frozen=True)
+class InputSpec:
+    """What the networks read from an observation (``mjcrowd.policies.features``):
+    the newest ``history_len`` vectors, the kinodynamic hidden inputs or not,
+    and how many obstacle nodes."""
+
+    history_len: int
+    kinodynamic: bool = False
+    obstacle_nodes: int = 0
+
+
+def input_spec(inputs: InputSpec | int) -> InputSpec:
+    """``inputs``, or a plain history length as the paper's inputs."""
+    return inputs if isinstance(inputs, InputSpec) else InputSpec(int(inputs))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,12 +96,26 @@ class NetworkConfig:
 
     @property
     def uses_selection(self) -> bool:
-        return self.variant in ("sh-sacgnn", "sh-sacgnn-kd")
+        return self.variant in ("sh-sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
+
+    @property
+    def obstacle_nodes(self) -> int:
+        """Obstacle nodes after the robot and the humans (0: the graph holds agents only)."""
+        return OBSTACLE_NODES if self.variant in OBSTACLE_VARIANTS else 0
+
+    @property
+    def vector_size(self) -> int:
+        """Columns of a node's vectors: the paper's 7, and a node-type flag (1: an obstacle) with obstacle nodes."""
+        return VECTOR_SIZE + (1 if self.obstacle_nodes else 0)
 
     @property
     def kinodynamic(self) -> bool:
         """The hidden input also carries the robot's heading and last turn."""
         return self.variant in KINODYNAMIC_VARIANTS
+
+    @property
+    def inputs(self) -> InputSpec:
+        return InputSpec(self.history_len, self.kinodynamic, self.obstacle_nodes)
 
     @property
     def hidden_dim(self) -> int:
@@ -102,9 +139,9 @@ class SubgraphEncoder(nn.Module):
     """Paper eqs. (4)-(7): per-vector MLP, max-pool over the history copied
     back and concatenated, three times; then max-pool to one feature per agent."""
 
-    def __init__(self, n_layers: int = 3, hidden: int = 64) -> None:
+    def __init__(self, n_layers: int = 3, hidden: int = 64, vector_size: int = VECTOR_SIZE) -> None:
         super().__init__()
-        sizes = [VECTOR_SIZE] + [2 * hidden] * (n_layers - 1)
+        sizes = [vector_size] + [2 * hidden] * (n_layers - 1)
         self.layers = nn.ModuleList(
             nn.Sequential(nn.Linear(size, hidden), nn.LayerNorm(hidden), nn.ReLU()) for size in sizes
         )
@@ -145,7 +182,7 @@ class StateEncoder(nn.Module):
 
     def __init__(self, config: NetworkConfig) -> None:
         super().__init__()
-        self.subgraph = SubgraphEncoder(config.subgraph_layers, config.subgraph_hidden)
+        self.subgraph = SubgraphEncoder(config.subgraph_layers, config.subgraph_hidden, config.vector_size)
         self.gnn = SelfAttentionGNN(self.subgraph.out_dim, config.attention_dim)
 
     def forward(self, agents: torch.Tensor, hidden: torch.Tensor,

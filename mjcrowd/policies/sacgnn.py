@@ -12,7 +12,7 @@ from mjcrowd.policies import numerics as numerics_module
 from mjcrowd.policies.base import Policy
 from mjcrowd.policies.checkpoint import CheckpointError, load_model, trained_body_radius
 from mjcrowd.policies.decision_rules import DecisionRule, decision_rule, robot_velocity, turn_aware_scores
-from mjcrowd.policies.features import agent_mask, network_inputs, stack_observations
+from mjcrowd.policies.features import inputs_and_mask
 from mjcrowd.policies.numerics import Numerics, snap_to_grid
 
 
@@ -81,9 +81,7 @@ class SacgnnPolicy(Policy):
                 f"the observation has {observation['robot'].shape[0]}"
             )
         # The inputs are rounded to float32 as in training, then widened exactly.
-        batch = stack_observations([observation])
-        agents, hidden = network_inputs(batch, self.config.history_len, self.config.kinodynamic)
-        mask = agent_mask(batch)
+        agents, hidden, mask = inputs_and_mask([observation], self.config.inputs, masked=True)
         dtype = self.numerics.dtype
         out = self._net.decide(
             torch.from_numpy(agents).to(dtype), torch.from_numpy(hidden).to(dtype), self.deterministic, self._generator,

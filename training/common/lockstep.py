@@ -9,6 +9,12 @@ from mjcrowd.env import CrowdNavEnv
 from training.common.episodes import training_case_seed
 
 
+def perceives(env_kwargs: dict | list[dict]) -> bool:
+    """Whether the envs of ``env_kwargs`` (one dict or a list) sense the humans through perception."""
+    kinds = env_kwargs if isinstance(env_kwargs, list) else [env_kwargs]
+    return any(kind.get("perception") is not None for kind in kinds)
+
+
 class LockstepEnvs:
     """The envs and the cases they play. ``start`` queues ``n_episodes``: the
     cases of ``seeds`` when given (validation), else drawn from ``rng`` in the
@@ -16,8 +22,10 @@ class LockstepEnvs:
     calls ``_finish(i)`` for each whose episode ended; ``_episode_started(i)``
     resets what it keeps per episode."""
 
-    def __init__(self, env_kwargs: dict, n_envs: int) -> None:
-        self.envs = [CrowdNavEnv(**env_kwargs) for _ in range(n_envs)]
+    def __init__(self, env_kwargs: dict | list[dict], n_envs: int) -> None:
+        # A list: env i from entry i mod its length (a mix of scenario families).
+        kinds = env_kwargs if isinstance(env_kwargs, list) else [env_kwargs]
+        self.envs = [CrowdNavEnv(**kinds[i % len(kinds)]) for i in range(n_envs)]
 
     def close(self) -> None:
         for env in self.envs:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from mjcrowd.policies.features import inputs_and_mask
+from mjcrowd.policies.networks import InputSpec, input_spec
 from training.common.episodes import EpisodeResult
-from training.common.lockstep import LockstepEnvs
+from training.common.lockstep import LockstepEnvs, perceives
 
 
 class VecCollector(LockstepEnvs):
@@ -15,15 +16,17 @@ class VecCollector(LockstepEnvs):
     ``act(observations, agents, hidden, mask) -> actions (k, 2)`` decides for
     the active envs; ``mask`` (k, 1+N) bool marks the agents present where the
     env has perception (``humans_mask``), else it is None. Transitions then
-    carry ``mask`` and ``next_mask``. ``kinodynamic``: the hidden inputs carry
-    the heading and last turn (``features.network_inputs``). Case seeds come from ``seeds`` when given (validation), else
+    carry ``mask`` and ``next_mask`` (with obstacle nodes too: their presence).
+    ``inputs``: what the networks read (``networks.InputSpec``, or a history
+    length). ``env_kwargs`` may be a list: env i is built from entry i mod its
+    length (a mix of scenario families). Case seeds come from ``seeds`` when given (validation), else
     they are drawn from ``rng`` in the training range (>= 2000).
     """
 
-    def __init__(self, env_kwargs: dict, n_envs: int, history_len: int, kinodynamic: bool = False) -> None:
+    def __init__(self, env_kwargs: dict | list[dict], n_envs: int, inputs: InputSpec | int) -> None:
         super().__init__(env_kwargs, n_envs)
-        self.history_len, self.kinodynamic = history_len, kinodynamic
-        self.masked = env_kwargs.get("perception") is not None
+        self.inputs = input_spec(inputs)
+        self.masked = perceives(env_kwargs) or self.inputs.obstacle_nodes > 0
         self._returns: dict[int, float] = {}
         self._steps: dict[int, int] = {}
 
@@ -35,7 +38,7 @@ class VecCollector(LockstepEnvs):
         arrays, network inputs) and the episodes that ended."""
         ids = self.active_ids
         observations = [self._obs[i] for i in ids]
-        agents, hidden, mask = inputs_and_mask(observations, self.history_len, self.masked, self.kinodynamic)
+        agents, hidden, mask = inputs_and_mask(observations, self.inputs, self.masked)
         actions = np.asarray(act(observations, agents, hidden, mask), dtype=np.float64)
         next_observations, rewards, terminated, finished = [], [], [], []
         for k, i in enumerate(ids):
@@ -51,8 +54,7 @@ class VecCollector(LockstepEnvs):
                 self._finish(i)
             else:
                 self._obs[i] = obs
-        next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.history_len, self.masked,
-                                                                 self.kinodynamic)
+        next_agents, next_hidden, next_mask = inputs_and_mask(next_observations, self.inputs, self.masked)
         transitions = {
             "agents": agents,
             "hidden": hidden,

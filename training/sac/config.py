@@ -12,7 +12,7 @@ import dataclasses
 
 import tyro
 
-from mjcrowd.config import SPLIT_SIZE, WORLDS
+from mjcrowd.config import SCENARIOS, SPLIT_SIZE, WORLDS
 from mjcrowd.policies.networks import VARIANTS, NetworkConfig
 from mjcrowd.rungs import RUNGS, Rung, for_policy
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
@@ -54,6 +54,10 @@ class TrainConfig:
     """A ladder rung to train and validate on (``mjcrowd.rungs.RUNGS``: holonomic+footprint, mujoco, +delay,
     +randomised, real, ...): its world and factors. Empty: ``world`` with every factor off. Randomised physics
     is drawn from each training case's own seed, so the test cases' draws are never seen."""
+    scenarios: tuple[str, ...] = ()
+    """Scenario families to train and validate on (``mjcrowd.config.SCENARIOS``: corridor, doorway, intersection,
+    parallel, groups, circle_crossing, ...), cycled over the envs: env i plays family i mod their number. Empty:
+    CrowdNav's circle crossing, the paper's."""
     footprint: bool = True
     """With ``--no-footprint`` the rung runs as a 0.3 m policy runs it in evaluation (``rungs.for_policy``): the
     observation's radius stays the benchmark disc's. For fine-tuning a 0.3 m checkpoint on a footprint rung
@@ -143,6 +147,9 @@ class TrainConfig:
             object.__setattr__(self, "world", rung_world)
         require(self.footprint or self.rung, "footprint off applies to a --rung; a bare --world has none")
         choice("device", self.device, DEVICES)
+        for scenario in self.scenarios:
+            choice("scenarios", scenario, SCENARIOS)
+        require(len(set(self.scenarios)) == len(self.scenarios), f"scenarios lists a family twice: {self.scenarios}")
         for name in ("n_humans", "batch_size", "replay_size", "n_envs", "val_interval", "val_cases", "log_interval",
                      "threads"):
             at_least(name, getattr(self, name), 1)

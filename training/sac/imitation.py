@@ -10,22 +10,28 @@ from mjcrowd.env import CrowdNavEnv
 from mjcrowd.evaluation.metrics import OUTCOMES
 from mjcrowd.policies import make_policy
 from mjcrowd.policies.features import inputs_and_mask
+from mjcrowd.policies.networks import InputSpec
 from training.common.episodes import discounted_returns, training_case_seed
+from training.common.lockstep import perceives
 
 
-def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: float, history_len: int,
-                           gamma: float, rng: np.random.Generator, progress: bool = True, demonstrator=None,
-                           kinodynamic: bool = False):
+def collect_demonstrations(env_kwargs: dict | list[dict], n_episodes: int, safety_space: float,
+                           inputs: InputSpec | int, gamma: float, rng: np.random.Generator, progress: bool = True,
+                           demonstrator=None):
     """ORCA episodes (or ``demonstrator``'s: anything with ``act(observation)``)
     as transitions plus each step's discounted return.
 
+    ``env_kwargs`` may be a list (a mix of scenario families): episode k
+    plays in an env of entry k mod its length.
+
     Returns (transitions dict of arrays, returns array, outcome counts)."""
-    env = CrowdNavEnv(**env_kwargs)
+    envs = [CrowdNavEnv(**kind) for kind in (env_kwargs if isinstance(env_kwargs, list) else [env_kwargs])]
     if demonstrator is None:
-        demonstrator = make_policy("orca", safety_space=safety_space, dt=env.config.dt)
+        demonstrator = make_policy("orca", safety_space=safety_space, dt=envs[0].config.dt)
     chunks, returns = [], []
     outcomes = dict.fromkeys(OUTCOMES, 0)
-    for _ in tqdm(range(n_episodes), desc="demonstrations", unit="ep", disable=not progress):
+    for episode in tqdm(range(n_episodes), desc="demonstrations", unit="ep", disable=not progress):
+        env = envs[episode % len(envs)]
         seed = training_case_seed(rng)
         obs, _ = env.reset(seed=seed)
         observations, actions, rewards, terminated = [obs], [], [], []
@@ -39,8 +45,7 @@ def collect_demonstrations(env_kwargs: dict, n_episodes: int, safety_space: floa
             if term or trunc:
                 break
         outcomes[info["event"]] += 1
-        agents, hidden, mask = inputs_and_mask(observations, history_len, env_kwargs.get("perception") is not None,
-                                               kinodynamic)
+        agents, hidden, mask = inputs_and_mask(observations, inputs, perceives(env_kwargs))
         chunks.append({
             "agents": agents[:-1], "hidden": hidden[:-1],
             "action": np.asarray(actions, np.float32), "reward": np.asarray(rewards, np.float32),

@@ -28,7 +28,7 @@ from mjcrowd.policies.checkpoint import (CheckpointError, load_checkpoint, netwo
                                        network_config_to_dict, save_checkpoint)
 from mjcrowd.policies.decision_rules import default_rule
 from mjcrowd.policies.features import inputs_and_mask
-from mjcrowd.policies.networks import NetworkConfig
+from mjcrowd.policies.networks import InputSpec, NetworkConfig
 from training.common import run_dir
 from training.common.episodes import outcome_rates, validation_seeds
 from training.common.run import TrainingRun
@@ -55,11 +55,14 @@ class Trainer(TrainingRun):
         device = "cuda" if config.device == "auto" and torch.cuda.is_available() else config.device
         self.device = "cpu" if device == "auto" else device
         rung = config.env_rung
-        self.env_kwargs = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, **rung.env_kwargs()}
+        base = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, **rung.env_kwargs()}
+        # A mix of scenario families: one env kwargs per family, cycled over the envs.
+        self.env_kwargs = [{**base, "scenario": name} for name in config.scenarios] if config.scenarios else base
         # What checkpoints record: plain values only (they load with weights_only); the
         # rung's factor configs are named by the rung. The footprint sets the trained radius.
         self.env_record = {"n_humans": config.n_humans, "history_len": HISTORY_LEN, "world": rung.world,
-                           "footprint": rung.footprint, "rung": config.rung or rung.world}
+                           "footprint": rung.footprint, "rung": config.rung or rung.world,
+                           **({"scenarios": list(config.scenarios)} if config.scenarios else {})}
         self.network_config = NetworkConfig(variant=config.variant, n_humans=config.n_humans)
         # Seeded before the networks are built: their initial weights come from torch's global stream
         # (which the SAC updates draw from as well).
@@ -71,9 +74,11 @@ class Trainer(TrainingRun):
             self.agent.freeze_encoder()
         self.rng = np.random.default_rng(config.seed)
         self.generator = torch.Generator().manual_seed(config.seed)
-        agents_shape = (config.n_humans + 1, self.network_config.history_len, 7)
-        self.replay = ReplayBuffer(config.replay_size, agents_shape, masked=rung.perception is not None,
-                                   hidden_dim=self.network_config.hidden_dim)
+        net = self.network_config
+        agents_shape = (config.n_humans + 1 + net.obstacle_nodes, net.history_len, net.vector_size)
+        self.replay = ReplayBuffer(config.replay_size, agents_shape,
+                                   masked=rung.perception is not None or net.obstacle_nodes > 0,
+                                   hidden_dim=net.hidden_dim)
 
     # -- run directory, checkpoints -------------------------------------------
 
@@ -144,12 +149,10 @@ class Trainer(TrainingRun):
         the critics and the selection network regress their discounted returns."""
         c = self.config
         t0 = time.time()
-        net = self.network_config
-        demonstrator = _SingleObservation(self._act(False, self.generator), net.history_len, self.replay.masked,
-                                          net.kinodynamic)
+        inputs = self.network_config.inputs
+        demonstrator = _SingleObservation(self._act(False, self.generator), inputs, self.replay.masked)
         demos, returns, outcomes = collect_demonstrations(
-            self.env_kwargs, c.value_pretrain_episodes, 0.0, net.history_len, c.gamma, self.rng,
-            demonstrator=demonstrator, kinodynamic=net.kinodynamic)
+            self.env_kwargs, c.value_pretrain_episodes, 0.0, inputs, c.gamma, self.rng, demonstrator=demonstrator)
         collect_s = time.time() - t0
         for start in range(0, len(returns), 4096):
             self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
@@ -223,8 +226,7 @@ class Trainer(TrainingRun):
     def validate(self) -> dict:
         """The first ``val_cases`` validation cases with the deployable policy."""
         n = self.config.val_cases
-        collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.history_len,
-                                 self.network_config.kinodynamic)
+        collector = VecCollector(self.env_kwargs, min(self.config.n_envs, n), self.network_config.inputs)
         collector.start(n, self.rng, validation_seeds(n))
         rule = self.config.val_rule or default_rule(self.network_config.uses_selection)
         act = self._act(rule == "mean", torch.Generator().manual_seed(_VALIDATION_SEED))
@@ -242,8 +244,7 @@ class Trainer(TrainingRun):
             return
         t0 = time.time()
         demos, returns, outcomes = collect_demonstrations(
-            self.env_kwargs, c.il_episodes, c.il_safety_space, self.network_config.history_len, c.gamma, self.rng,
-            kinodynamic=self.network_config.kinodynamic)
+            self.env_kwargs, c.il_episodes, c.il_safety_space, self.network_config.inputs, c.gamma, self.rng)
         collect_s = time.time() - t0
         for start in range(0, len(returns), 4096):
             self.replay.add(**{k: v[start:start + 4096] for k, v in demos.items()})
@@ -264,8 +265,7 @@ class Trainer(TrainingRun):
         remaining = c.rl_episodes - self.state["episodes"]
         if remaining <= 0:
             return
-        collector = VecCollector(self.env_kwargs, min(c.n_envs, remaining), self.network_config.history_len,
-                                 self.network_config.kinodynamic)
+        collector = VecCollector(self.env_kwargs, min(c.n_envs, remaining), self.network_config.inputs)
         collector.start(remaining, self.rng)
         act = self._act(False, self.generator)
         recent = deque(maxlen=c.log_interval)
@@ -320,9 +320,9 @@ class _SingleObservation:
     """A batched ``act(observations, agents, hidden, mask)`` as a policy of one
     observation (what ``collect_demonstrations`` steps)."""
 
-    def __init__(self, act, history_len: int, masked: bool, kinodynamic: bool = False) -> None:
-        self._act, self._history_len, self._masked, self._kinodynamic = act, history_len, masked, kinodynamic
+    def __init__(self, act, inputs: InputSpec, masked: bool) -> None:
+        self._act, self._inputs, self._masked = act, inputs, masked
 
     def act(self, observation):
-        agents, hidden, mask = inputs_and_mask([observation], self._history_len, self._masked, self._kinodynamic)
+        agents, hidden, mask = inputs_and_mask([observation], self._inputs, self._masked)
         return self._act([observation], agents, hidden, mask)[0]

@@ -8,10 +8,11 @@ from mjcrowd.robots import DEFAULT_ROBOT
 
 DISPLAY_NAMES = {"orca": "ORCA", "sarl": "SARL", "rgl": "RGL", "sacgnn": "SACGNN", "h-sacgnn": "H-SACGNN",
                  "sh-sacgnn": "SH-SACGNN", "sh-sacgnn-kd": "SH-SACGNN-KD (kinodynamic variant)",
+                 "sh-sacgnn-obs": "SH-SACGNN-OBS (obstacle-aware variant)",
                  "straight": "straight to goal"}
 WORLD_NAMES = {"holonomic": "holonomic", "mujoco": "MuJoCo"}
 # Rows in the order the paper lists its methods; any other policy after them.
-POLICY_ORDER = ("orca", "straight", "sarl", "rgl", "sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd")
+POLICY_ORDER = ("orca", "straight", "sarl", "rgl", "sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
 # Without --baseline, these are compared with each other case by case.
 FAMILY = ("sacgnn", "h-sacgnn", "sh-sacgnn")
 # How a decision rule reads in a row label (mjcrowd.policies.decision_rules).
