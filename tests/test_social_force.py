@@ -7,6 +7,7 @@ import pytest
 
 from mjcrowd.config import EnvConfig, SocialForceConfig
 from mjcrowd.env import CrowdNavEnv
+from mjcrowd.geometry import closest_approach
 from mjcrowd.humans.base import CROWDS, has_tick_hook, make_crowd
 from mjcrowd.humans.orca import preferred_velocity
 from mjcrowd.humans.social_force import (
@@ -234,6 +235,72 @@ def test_a_human_walks_round_a_standing_robot_and_stays_at_its_goal():
     np.testing.assert_allclose(path[-1, 0], [0.0, 3.0], atol=0.02)
     # The same human ignoring the robot (ORCA blind) would walk straight through it.
     assert np.abs(path[:, 0, 0]).max() > 0.3
+
+
+# The corridor family's walls (mjcrowd/scenes/corridor.toml): axes at y = ±1.4, 0.1 m thick, 2.7 m clear.
+CORRIDOR_WALLS = np.array([[-7.0, -1.4, 7.0, -1.4, 0.05], [-7.0, 1.4, 7.0, 1.4, 0.05]])
+
+
+def test_in_the_corridor_the_wall_outpushes_a_moving_robot_at_close_range():
+    """Why social-force humans walk into the robot in the corridor (docs/social-metrics.md).
+
+    A human 0.6 m to the side of a 0.3 m robot on the centreline (the least
+    offset at which the two discs pass) and 1 m ahead of it, walking at it
+    at 1 m/s. The near wall's surface is 1.4 − 0.05 − 0.6 − 0.3 = 0.45 m
+    away: 10 exp(−0.45 / 0.2) = 1.054 m/s² towards the centre, less the far
+    wall's 10 exp(−1.65 / 0.2) = 0.003. The robot's push sideways is
+    Moussaïd's, by hand: e = (−1, −0.6)/1.1662, gap 0.5662 m.
+    - Robot at 1 m/s towards the human: t = 2·(−2, 0) + e, |t| = 4.8847,
+      B = 1.7096, θ = 0.4349 rad; sideways 5.1 exp(−0.5662/B − (2Bθ)²) =
+      0.401 (the slowing term adds 0.003 sideways): the wall wins 2.6 : 1.
+    - Robot standing: |t| = 2.9034, B = 1.0162, θ = 0.3623 rad: 1.825, the
+      robot wins. The faster the closing speed, the narrower the
+      interaction's cone (its width in θ is 1/(nB)).
+    """
+    env = CrowdNavEnv(scenario="corridor")
+    env.reset(seed=1000)
+    np.testing.assert_array_equal(env.scenario.obstacle_map.capsules, CORRIDOR_WALLS)
+    config = SocialForceConfig()
+    human, walking = np.array([[1.0, 0.6]]), np.array([[-1.0, 0.0]])
+    wall = wall_force(human, 0.3, CORRIDOR_WALLS, config)[0]
+    assert wall[1] == pytest.approx(-(10 * math.exp(-2.25) - 10 * math.exp(-8.25)), abs=1e-12)
+    assert wall[1] == pytest.approx(-1.0514, abs=1e-4)
+    pushes = {}
+    for robot_speed in (1.0, 0.0):
+        force = interaction_force(human, walking, 0.3, np.zeros((1, 2)), np.array([[robot_speed, 0.0]]),
+                                  np.array([0.3]), config, self_index=False)[0]
+        np.testing.assert_allclose(force, moussaid([1.0, 0.6], [-1.0, 0.0], [0.0, 0.0], [robot_speed, 0.0]),
+                                   atol=1e-12)
+        pushes[robot_speed] = force[1]
+    assert pushes[1.0] == pytest.approx(0.4017, abs=1e-4)
+    assert pushes[0.0] == pytest.approx(1.8248, abs=1e-4)
+    assert pushes[1.0] < -wall[1] < pushes[0.0]
+
+
+def _oncoming(y0: float, walls, dt: float = 0.25) -> float:
+    """The smallest gap of one social-force human walking from (3, y0) to
+    (−8, y0) past a straight robot going +x at 1 m/s from (−5.5, 0), as the
+    holonomic world moves them (continuous check over each step)."""
+    crowd = _crowd(1, walls=walls)
+    p, v, goal = np.array([[3.0, y0]]), np.zeros((1, 2)), np.array([[-8.0, y0]])
+    robot, robot_vel, gap = np.array([-5.5, 0.0]), np.zeros(2), np.inf
+    for _ in range(48):
+        v = crowd.velocities(p, v, goal, robot, robot_vel)
+        robot_vel = np.array([1.0, 0.0])
+        gap = min(gap, float(closest_approach(p - robot, p + dt * v - robot - dt * robot_vel)[0]) - 0.6)
+        p, robot = p + dt * v, robot + dt * robot_vel
+    return gap
+
+
+@pytest.mark.parametrize("y0", [0.3, 0.6, 0.9])
+def test_corridor_walls_steer_an_oncoming_human_into_a_straight_robot(y0):
+    """The model's behaviour, not a defect of the code (docs/social-metrics.md):
+    alone on the open floor the human passes the robot; between the
+    corridor's walls, from any lateral start, the walls hold it within
+    ~0.5 m of the centreline, where a 0.3 m robot on it takes 0.6 m, and it
+    is hit."""
+    assert _oncoming(y0, CORRIDOR_WALLS) < -0.1
+    assert _oncoming(y0, np.zeros((0, 5))) > 0.15
 
 
 def _crosses(a, b, wall) -> bool:

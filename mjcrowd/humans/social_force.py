@@ -69,7 +69,16 @@ the speed to ``max_speed_factor · v_pref``; one explicit Euler step
   until the next step. The model's velocities are kept (not re-read from
   the bodies) because a servo lags its target by 0.1 s: re-read, each tick
   would add only h·a to a lagging velocity and the humans would accelerate
-  at a tenth of the model's rate.
+  at a tenth of the model's rate. (Integrating the kinematic worlds' step
+  in ten substeps instead, with the robot moved on at its last velocity,
+  halves the corridor's human–human overlaps but barely changes the
+  robot's collisions: docs/social-metrics.md.)
+- **In a narrow space** (the corridor families) these humans give a robot
+  on the centreline little room: the walls' force holds them near the
+  middle, and a robot closing fast pushes them aside only from afar
+  (Moussaïd's cone narrows as B = γ|t| grows). That is the model with
+  these parameters, measured and explained in docs/social-metrics.md
+  ("Social-force humans in a corridor").
 - **Determinism**: no randomness at all; the same case plays the same way.
 - ir-sim's ``SocialForceModelBatch`` (installed with pyrvo) was not used:
   its module can only be imported through ``irsim``'s package, which
