@@ -10,9 +10,15 @@ both robots, with and without an actuation delay.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import dataclasses
+import json
 import math
+import os
 import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -145,3 +151,243 @@ def test_unicycle_world_trajectories_are_the_references_bit_for_bit(robot, delay
     # Not vacuous: the base drove both ways.
     speeds = np.concatenate(speeds)
     assert speeds.max() > 0.2 and speeds.min() < -0.2
+
+
+# The compiled ticks (mjcrowd.jit, numba): the same numbers as the Python
+# ticks above, bit for bit, and a build whose floats cannot depend on the CPU.
+
+jit = pytest.importorskip("mjcrowd.jit")
+
+
+def test_the_compiled_ticks_run_here():
+    """numba is a dependency: the worlds run the compiled ticks unless MJCROWD_JIT=0 says not."""
+    if os.environ.get(jit.ENV_VAR) == "0":
+        pytest.skip("MJCROWD_JIT=0")
+    from mjcrowd.jit_math import self_check
+
+    assert jit.enabled() and self_check()
+    assert make_world("unicycle", EnvConfig(n_humans=1, world="unicycle"))._kernels is not None
+
+
+def _compiled():
+    if not jit.enabled():
+        pytest.skip("the compiled ticks are off here (mjcrowd.jit.enabled)")
+    from mjcrowd.jit_math import hypot_many, self_check
+
+    assert self_check()
+    from mjcrowd.robots.scout_mini import tracking_kernels
+    from mjcrowd.worlds import unicycle_kernels
+
+    return hypot_many, tracking_kernels, unicycle_kernels
+
+
+def test_compiled_hypot_is_math_hypot_bit_for_bit():
+    """CPython's hypot (not libm's, which differs in the last bit for ~0.6 % of these)."""
+    hypot_many, _, _ = _compiled()
+    rng = np.random.default_rng(5)
+    pairs = [rng.uniform(-scale, scale, (20_000, 2)) for scale in (1e-320, 1e-310, 1e-6, 0.02, 1.0, 4.0, 30.0,
+                                                                   1e200)]
+    special = [0.0, -0.0, 1.0, -1.0, 5e-324, 1e-308, 1.7976931348623157e308, math.inf, -math.inf, math.nan]
+    pairs.append(np.array([(a, b) for a in special for b in special]))
+    pairs = np.concatenate(pairs)
+    want = np.array([math.hypot(a, b) for a, b in pairs.tolist()])
+    assert hypot_many(pairs).tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_compiled_point_tracker_is_the_reference_bit_for_bit(name):
+    """``point_command`` call by call against the reference tracker, state included."""
+    _, tracking_kernels, _ = _compiled()
+    config = CONFIGS[name]
+    reference = ReferencePointTracker(config)
+    constants = tracking_kernels.tracker_constants(PointTracker(config))
+    state = np.zeros(tracking_kernels.TRACKER_STATE)
+    rng = np.random.default_rng(100 + sum(map(ord, name)))
+    calls = list(_random_calls(rng, 4000))
+    for chunk in range(0, len(calls), 500):  # restart from a carried-in twist now and then
+        twist = calls[chunk][1]
+        reference.reset(twist)
+        tracking_kernels.read_state(reference, state)
+        rows = np.array([(*pose, *tw, *target, ref is not None, *(ref or (0.0, 0.0)), speed)
+                         for pose, tw, target, ref, speed in calls[chunk:chunk + 500]])
+        got, states = tracking_kernels.point_commands(constants, state, rows)
+        for k, (pose, tw, target, ref, speed) in enumerate(calls[chunk:chunk + 500]):
+            want = reference.command(pose, tw, target, ref, speed)
+            assert _bits(*got[k]) == _bits(*want), (chunk + k, got[k], want)
+            assert _bits(*states[k]) == _bits(*want, reference._distance_integral, reference._heading_integral,
+                                              float(reference.direction)), chunk + k
+
+
+def _worlds(config):
+    """The same world twice: the compiled ticks and the Python ones."""
+    compiled, python = make_world("unicycle", config), make_world("unicycle", config)
+    python._kernels = None
+    return compiled, python
+
+
+@pytest.mark.parametrize("robot, delay, feedforward, extras", [
+    *[(robot, delay, feedforward, "") for robot in ("scout_mini", "kobuki")
+      for delay in (0.0, DEFAULT_ACTUATION_DELAY) for feedforward in (True, False)],
+    ("scout_mini", 0.0, True, "footprint shape"),  # the gaps from the chassis's box (numpy, the same trace)
+    ("kobuki", DEFAULT_ACTUATION_DELAY, True, "obstacles"),  # the swept wall check on the trace
+])
+def test_compiled_unicycle_world_is_the_python_one_bit_for_bit(robot, delay, feedforward, extras):
+    """Trace, state, tracker and every robot-human (and wall) gap of random
+    episodes with humans around the robot, and the episodes' poses against
+    the reference ticks (tests/unicycle_reference.py) within 1e-9 m (they are equal)."""
+    _compiled()
+    from mjcrowd.obstacles import Circle, Segment
+
+    base = EnvConfig(n_humans=4, world="unicycle", robot_model=robot, footprint=extras == "footprint shape",
+                     footprint_shape=extras == "footprint shape")
+    config = dataclasses.replace(base, tracking=dataclasses.replace(base.tracking, feedforward=feedforward),
+                                 actuation_delay=delay)
+    obstacles = (Segment((-4.0, -1.0), (4.0, -1.0)), Circle((1.0, 1.5), 0.3)) if extras == "obstacles" else ()
+    compiled, python = _worlds(config)
+    assert compiled._kernels is not None
+    rng = np.random.default_rng(41 + 7 * (robot == "kobuki") + 3 * bool(delay) + feedforward)
+    for episode in range(3):
+        start, heading = rng.uniform(-3.0, 3.0, 2), float(rng.uniform(-math.pi, math.pi))
+        humans = [tuple(start + rng.uniform(-1.5, 1.5, 2)) for _ in range(4)]
+        scenario = Scenario.from_positions(tuple(start), (5.0, 5.0), humans, robot_heading=heading,
+                                           obstacles=obstacles)
+        for world in (compiled, python):
+            world.reset(scenario)
+        reference = ReferenceUnicycle(ReferencePointTracker(config.tracking), config.tracking, compiled.dt,
+                                      compiled.control_ticks, compiled.delay_ticks, (*map(float, start), heading))
+        for point in _next_points(rng, start, 40):
+            velocities = rng.normal(0.0, 0.7, (4, 2))
+            got = compiled.step(np.array(point), velocities)
+            want = python.step(np.array(point), velocities)
+            assert got.min_gap.tobytes() == want.min_gap.tobytes()
+            assert _bits(got.obstacle_gap) == _bits(want.obstacle_gap) and got.contact == want.contact
+            assert compiled.last_step_trace.tobytes() == python.last_step_trace.tobytes()
+            assert compiled.last_step_targets.tobytes() == python.last_step_targets.tobytes()
+            rows = np.array(reference.step(point))
+            assert np.abs(compiled.last_step_trace[:, :2] - rows[:, :2]).max() <= 1e-9  # the issue's bound
+            for a, b in ((compiled.state, python.state),):
+                assert a.robot_position.tobytes() == b.robot_position.tobytes()
+                assert a.robot_velocity.tobytes() == b.robot_velocity.tobytes()
+                assert _bits(a.robot_heading) == _bits(b.robot_heading)
+                assert a.human_positions.tobytes() == b.human_positions.tobytes()
+            ct, pt = compiled.tracker, python.tracker
+            assert _bits(*ct.last_command, ct._distance_integral, ct._heading_integral) == _bits(
+                *pt.last_command, pt._distance_integral, pt._heading_integral)
+            assert ct.direction == pt.direction and type(ct.direction) is int
+
+
+def test_compiled_min_gaps_are_closest_approach_bit_for_bit():
+    """The gap kernel against the world's numpy (closest_approach, the minimum over ticks),
+    touching and crossing paths included."""
+    _, _, unicycle_kernels = _compiled()
+    from mjcrowd.geometry import closest_approach
+
+    rng = np.random.default_rng(8)
+    ticks = 25
+    fractions = np.arange(ticks + 1) / ticks
+    for n in (0, 1, 5, 10):
+        for _ in range(50):
+            trace = np.cumsum(rng.normal(0.0, 0.01, (ticks + 1, 5)), axis=0)
+            positions = rng.uniform(-0.5, 0.5, (n, 2))
+            step = rng.normal(0.0, 0.3, (n, 2))
+            if n:
+                step[0] = 0.0  # a human standing still
+            reach = np.full(n, 0.6)
+            humans = positions + fractions[:, None, None] * step
+            relative = humans - trace[:, None, :2]
+            centre = closest_approach(relative[:-1].reshape(-1, 2), relative[1:].reshape(-1, 2))
+            want = np.minimum.reduce(centre.reshape(ticks, n)) - reach
+            assert unicycle_kernels.min_gaps(trace, positions, step, fractions, reach).tobytes() == want.tobytes()
+
+
+_ASM_CHECK = """
+import json, re, sys
+import numpy as np
+from mjcrowd.config import EnvConfig
+from mjcrowd.jit_math import hypot_many
+from mjcrowd.scenarios import Scenario
+from mjcrowd.worlds import make_world, unicycle_kernels
+world = make_world("unicycle", EnvConfig(n_humans=2, world="unicycle"))
+world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (2.0, 0.0)]))
+world.step(np.array([0.2, 0.1]), np.zeros((2, 2)))
+out = {}
+for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps):
+    asm = "".join(kernel.inspect_asm().values())
+    ir = "".join(kernel.inspect_llvm().values())
+    out[kernel.__name__] = {
+        "fma": len(re.findall(r"\\bvf(?:n)?m(?:add|sub)", asm)),
+        "fast_flags": len(re.findall(r"\\b(?:fast|contract|reassoc|afn|nnan|ninf|arcp)\\b", ir)),
+        "fmuladd": ir.count("llvm.fmuladd") + ir.count("llvm.fma."),
+        "symbols": sorted(set(re.findall(r"movabsq\\s+\\$([A-Za-z_][\\w.]*)", asm))),
+        "fastmath": kernel.targetoptions.get("fastmath", False),
+    }
+print(json.dumps(out))
+"""
+
+# What the kernels may call besides numba's runtime and the CPython API: scalar libm only.
+_LIBM = {"sin", "cos", "sincos", "atan2", "pow", "fmod", "hypot", "sqrt"}
+
+
+def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path):
+    """What could make the compiled floats depend on the CPU: a multiply and
+    an add contracted into an FMA (AVX2 and AVX-512 both have it), fast-math
+    flags, or a vectorised maths library (SVML, libmvec). numba compiles
+    without fastmath and LLVM's default fuses only fmuladd intrinsics, which
+    numba never emits: no FMA, no flag, only scalar libm calls, in the IR and
+    in this CPU's machine code. Compiled afresh in a subprocess (numba shows
+    no assembly for kernels loaded from its cache)."""
+    _compiled()
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", _ASM_CHECK], env=env, capture_output=True, text=True,
+                          timeout=300, check=True)
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert set(report) == {"hypot_many", "drive_step", "min_gaps"}
+    for name, found in report.items():
+        assert found["fma"] == found["fast_flags"] == found["fmuladd"] == 0 and not found["fastmath"], (name, found)
+        maths = {symbol for symbol in found["symbols"] if not symbol.startswith(("NRT_", "Py", "_Py", "numba_", "_ZN"))}
+        assert maths <= _LIBM | {"memcpy", "memset"}, (name, maths)
+        assert not any("svml" in symbol or symbol.startswith("_ZGV") for symbol in found["symbols"]), name
+
+
+def test_libm_sincos_is_sin_and_cos_bit_for_bit():
+    """LLVM merges a sin and a cos of the same angle into one libm sincos call
+    (the arc's mid-tick heading in ``drive_step``): glibc's sincos must give
+    math.sin's and math.cos's doubles (the same code, the same CPU variant)."""
+    libm = ctypes.CDLL(ctypes.util.find_library("m"))
+    out_sin, out_cos = ctypes.c_double(), ctypes.c_double()
+    libm.sincos.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
+    libm.sincos.restype = None
+    rng = np.random.default_rng(9)
+    angles = np.concatenate([rng.uniform(-scale, scale, 30_000) for scale in (1e-9, 0.02, 4.0, 100.0, 1e6)])
+    for angle in [*angles.tolist(), 0.0, -0.0, math.pi, -math.pi, 1e300]:
+        libm.sincos(angle, ctypes.byref(out_sin), ctypes.byref(out_cos))
+        assert _bits(out_sin.value, out_cos.value) == _bits(math.sin(angle), math.cos(angle)), angle
+
+
+_NO_CACHE_CHECK = """
+import numpy as np
+from mjcrowd import jit, jit_math
+from mjcrowd.config import EnvConfig
+from mjcrowd.scenarios import Scenario
+from mjcrowd.worlds import make_world, unicycle_kernels
+assert jit.enabled() and jit_math.self_check()
+world = make_world("unicycle", EnvConfig(n_humans=1, world="unicycle"))
+assert world._kernels is not None and unicycle_kernels.drive_step._cache.__class__.__name__ == "NullCache"
+world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0)]))
+world.step(np.array([0.2, 0.1]), np.zeros((1, 2)))
+print(world.last_step_trace[-1].tolist())
+"""
+
+
+def test_compiled_ticks_without_a_writable_cache(tmp_path):
+    """Installed where numba can write no cache (a read-only site-packages
+    and home): numba refuses ``cache=True`` ("no locator available"), and
+    the kernels compile in each process instead. Simulated by leaving numba
+    only a locator that never applies (the zip-file one)."""
+    _compiled()
+    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator"}
+    env.pop("NUMBA_CACHE_DIR", None)
+    done = subprocess.run([sys.executable, "-c", _NO_CACHE_CHECK], env=env, capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert len(json.loads(done.stdout.strip().splitlines()[-1])) == 5

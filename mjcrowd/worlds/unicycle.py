@@ -46,8 +46,10 @@ import math
 
 import numpy as np
 
+from mjcrowd import jit
 from mjcrowd.geometry import closest_approach, wrap_angle
 from mjcrowd.robots.reference import line_references, ticks_per_step
+from mjcrowd.robots.scout_mini.tracking import PointTracker
 from mjcrowd.scenarios import Scenario
 from mjcrowd.worlds.base import StepReport, World, WorldState
 from mjcrowd.worlds.shape_gap import min_gaps, robot_shape
@@ -58,6 +60,13 @@ def _bounded(angle: float) -> float:
     """The angle in [-π, π); an angle already there is returned untouched
     (wrap_angle's arithmetic would round it)."""
     return angle if -math.pi <= angle < math.pi else wrap_angle(angle)
+
+
+def _kernels_agree() -> bool:
+    """The compiled maths checked against the interpreter's (imports numba)."""
+    from mjcrowd import jit_math
+
+    return jit_math.self_check()
 
 
 class UnicycleWorld(World):
@@ -88,6 +97,19 @@ class UnicycleWorld(World):
         self.delay_ticks = actuation_delay_ticks(config.actuation_delay, self.tick_dt, self.control_ticks)
         self._carried: tuple | None = None
         self._target = self._previous_target = None
+        # The compiled ticks (mjcrowd.jit): for the built-in PointTracker
+        # only (a robot's own tracker class runs its own Python).
+        self._kernels = None
+        if type(self.tracker) is PointTracker and jit.enabled() and _kernels_agree():
+            from mjcrowd.robots.scout_mini import tracking_kernels
+            from mjcrowd.worlds import unicycle_kernels
+
+            self._kernels = unicycle_kernels
+            self._constants = np.concatenate([
+                tracking_kernels.tracker_constants(self.tracker),
+                [self.control_ticks, self.delay_ticks, self.dt, self.tick_dt, float(self._feedforward)]])
+            self._io = np.zeros(unicycle_kernels.IO)
+            self._fractions_flat = self._fractions.ravel().copy()
 
     def reset(self, scenario: Scenario) -> WorldState:
         n = scenario.n_humans
@@ -102,6 +124,8 @@ class UnicycleWorld(World):
         self._trace = None
         self._carried = None
         self._target = self._previous_target = None
+        if self._kernels is not None:
+            self._io[self._kernels.IO_CARRIED] = 0.0
         self._state = self._make_state(np.zeros((n, 2)), scenario.human_starts.copy())
         return self._state
 
@@ -118,6 +142,8 @@ class UnicycleWorld(World):
                 f"human_velocities must have shape {s.human_positions.shape}, got {human_velocities.shape}"
             )
 
+        if self._kernels is not None:
+            return self._step_compiled(s, target, human_velocities)
         ticks, delay = self.control_ticks, self.delay_ticks
         # Row k of the trace: the pose after tick k, the twist during it,
         # flat (x, y, θ, v, ω, x, ...): one array at the end, not one per row.
@@ -156,6 +182,35 @@ class UnicycleWorld(World):
         obstacle_gap = (self._obstacles.swept_clearance_path(trace[:, :2]) - self._robot_radius
                         if len(self._obstacles) else math.inf)
         return StepReport(min_gap=min_centre - self._reach, obstacle_gap=obstacle_gap)
+
+    def _step_compiled(self, s: WorldState, target: tuple[float, float],
+                       human_velocities: np.ndarray) -> StepReport:
+        """``step`` through the compiled kernels (``unicycle_kernels``): the
+        same floats as the Python ticks and gaps below, in two calls."""
+        kernels, tracker, io = self._kernels, self.tracker, self._io
+        ticks = self.control_ticks
+        # The tracker's state, the pose, twist and target into io; the carried segment is already there.
+        io[:kernels.IO_CARRIED] = (*tracker._command, tracker._distance_integral, tracker._heading_integral,
+                                   tracker._direction, *self._pose, *self._twist, *target)
+        self._trace = trace = np.empty((ticks + 1, 5))
+        kernels.drive_step(self._constants, io, trace)
+        (v_command, omega_command, tracker._distance_integral, tracker._heading_integral, direction,
+         x, y, theta, v, omega) = io[:kernels.IO_TARGET_X].tolist()
+        tracker._command, tracker._direction = (v_command, omega_command), int(direction)
+        self._pose, self._twist = (x, y, _bounded(theta)), (v, omega)
+        self._previous_target, self._target = self._target, target
+
+        human_step = human_velocities * self.dt
+        positions = s.human_positions
+        self._steps += 1
+        self._state = self._make_state(human_velocities, positions + human_step)
+        if self._shape is not None:
+            humans = positions + self._fractions * human_step  # (ticks + 1, N, 2)
+            return StepReport(min_gap=min_gaps(self._shape, trace[:, :3], humans, self._human_radii))
+        min_gap = kernels.min_gaps(trace, positions, human_step, self._fractions_flat, self._reach)
+        obstacle_gap = (self._obstacles.swept_clearance_path(trace[:, :2]) - self._robot_radius
+                        if len(self._obstacles) else math.inf)
+        return StepReport(min_gap=min_gap, obstacle_gap=obstacle_gap)
 
     def _drive(self, rows: list, pose: tuple, twist: tuple, segment: tuple | None, first: int,
                last: int) -> tuple[tuple, tuple]:

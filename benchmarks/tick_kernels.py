@@ -1,0 +1,137 @@
+"""What the compiled tick loop (``mjcrowd.jit``, numba) gains and costs.
+
+    python benchmarks/tick_kernels.py [--humans 5 10] [--rounds 5] [--steps 200] [--clock cpu]
+
+Prints, in this order:
+
+- env.step per rung as a ratio to ``holonomic``: the ``unicycle`` rung with
+  the compiled ticks and the same rung with the Python ticks (its world's
+  ``_kernels`` set to None), interleaved in one process, the ORCA robot
+  driving, the same cases for each (``rung_speed.seconds_per_step``);
+- what a process pays to start: ``import numba``; the first unicycle world
+  and its first step with an empty numba cache (the compile), with that
+  cache filled (a later process), and with ``MJCROWD_JIT=0`` (no numba);
+  each a fresh process, its wall time;
+- the install size of numba and llvmlite (their site-packages folders).
+
+``--clock cpu`` (the process's CPU time) is the one to quote on a machine
+shared with other jobs (rung_speed.py says why).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from rung_speed import CLOCKS, seconds_per_step  # noqa: E402
+
+_START = """
+import time
+t0 = time.perf_counter()
+import numpy as np
+from mjcrowd.config import EnvConfig
+from mjcrowd.scenarios import Scenario
+from mjcrowd.worlds import make_world
+t1 = time.perf_counter()
+world = make_world("unicycle", EnvConfig(n_humans=5, world="unicycle"))
+t2 = time.perf_counter()
+world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0)] * 5))
+world.step(np.array([0.2, 0.1]), np.zeros((5, 2)))
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, world._kernels is not None)
+"""
+
+
+def step_ratios(humans: int, rounds: int, steps: int, clock: str) -> dict[str, list[float]]:
+    """Seconds per env.step: holonomic, unicycle compiled, unicycle with the Python ticks."""
+    from mjcrowd.env import CrowdNavEnv
+
+    envs = {"holonomic": CrowdNavEnv(n_humans=humans, world="holonomic"),
+            "unicycle": CrowdNavEnv(n_humans=humans, world="unicycle"),
+            "unicycle, Python ticks": CrowdNavEnv(n_humans=humans, world="unicycle")}
+    if envs["unicycle"].world._kernels is None:
+        raise SystemExit("the compiled ticks are off here (mjcrowd.jit.enabled() is False)")
+    envs["unicycle, Python ticks"].world._kernels = None
+    for env in envs.values():
+        seconds_per_step(env, 20, 900)
+    times: dict[str, list[float]] = {name: [] for name in envs}
+    for round_ in range(rounds):
+        for name, env in envs.items():
+            times[name].append(seconds_per_step(env, steps, 1000 + 50 * round_, CLOCKS[clock]))
+    return times
+
+
+def start_up() -> list[tuple[str, float]]:
+    """Wall seconds of a fresh process's start-up steps (the module docstring lists them)."""
+    rows = []
+    numba = subprocess.run([sys.executable, "-c", "import time; t = time.perf_counter(); import numba; "
+                                                  "print(time.perf_counter() - t)"],
+                           capture_output=True, text=True, check=True)
+    rows.append(("import numba", float(numba.stdout.split()[-1])))
+    with tempfile.TemporaryDirectory() as cache:
+        for label, extra in (("empty numba cache (compile)", {"NUMBA_CACHE_DIR": cache}),
+                             ("filled numba cache (load)", {"NUMBA_CACHE_DIR": cache}),
+                             ("MJCROWD_JIT=0 (Python ticks, no numba)", {"MJCROWD_JIT": "0"})):
+            done = subprocess.run([sys.executable, "-c", _START], env={**os.environ, **extra}, capture_output=True,
+                                  text=True, check=True)
+            imports, world, first_step, compiled = done.stdout.split()
+            rows.append((f"{label}: import mjcrowd's world", float(imports)))
+            rows.append((f"{label}: first unicycle world", float(world)))
+            rows.append((f"{label}: its first step{'' if compiled == 'True' else ' (Python)'}", float(first_step)))
+    return rows
+
+
+def install_size() -> list[tuple[str, float]]:
+    """MB on disk of each package's folder (found without importing it)."""
+    rows = []
+    for name in ("numba", "llvmlite"):
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.submodule_search_locations:
+            continue
+        folder = Path(list(spec.submodule_search_locations)[0])
+        size = sum(path.stat().st_size for path in folder.rglob("*") if path.is_file())
+        rows.append((f"{name} ({folder})", size / 1e6))
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--humans", type=int, nargs="+", default=[5, 10])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=200, help="env steps per rung per round")
+    parser.add_argument("--clock", choices=list(CLOCKS), default="cpu")
+    parser.add_argument("--skip-start-up", action="store_true", help="only the step ratios")
+    args = parser.parse_args(argv)
+    print(f"machine: {platform.machine()} ({platform.processor() or 'cpu'}), python {platform.python_version()}, "
+          f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, load average {os.getloadavg()[0]:.1f}")
+    for humans in args.humans:
+        times = step_ratios(humans, args.rounds, args.steps, args.clock)
+        medians = {name: statistics.median(values) for name, values in times.items()}
+        print(f"\n{humans} humans: env.step, ORCA robot, median of {args.rounds} interleaved rounds of {args.steps}")
+        print(f"{'rung':<26}{'ms/step':>10}{'x holonomic':>14}  per round")
+        for name, values in times.items():
+            per_round = " ".join(f"{v / h:.2f}" for v, h in zip(values, times["holonomic"]))
+            print(f"{name:<26}{medians[name] * 1e3:>10.3f}{medians[name] / medians['holonomic']:>14.2f}  {per_round}")
+        print(f"compiled / Python ticks: {medians['unicycle'] / medians['unicycle, Python ticks']:.2f}")
+    if not args.skip_start_up:
+        print("\nstart-up, fresh processes, wall seconds")
+        for label, seconds in start_up():
+            print(f"  {label:<66}{seconds:>8.3f}")
+    print("\ninstall size")
+    for label, mb in install_size():
+        print(f"  {label:<66}{mb:>8.1f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
