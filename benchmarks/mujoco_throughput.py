@@ -13,7 +13,8 @@ For 5 and 10 ORCA humans and the straight-to-goal robot (world="mujoco"):
   safety space 0, test seeds 1000-1499) on 2 worker processes (target <= 2
   min), and its success/collision/timeout rates.
 
-    python benchmarks/mujoco_throughput.py [--seconds 10] [--skip-eval]
+    python benchmarks/mujoco_throughput.py [--seconds 10] [--skip-eval] [--clock cpu] [--no-probe]
+    MJCROWD_JIT=0 python benchmarks/mujoco_throughput.py ...   # the Python controller tick
 
 Render fps: see benchmarks/render_fps.py.
 """
@@ -34,9 +35,12 @@ TARGET_OVERHEAD = 1.25  # issue 26, on both kinds of CPU
 TARGET_EVAL_S = 120.0
 
 
-def _timed(function, totals: dict, key: str):
-    """``function`` with its wall time added to ``totals[key]``."""
-    clock = time.perf_counter
+# What a step's time is read from (--clock): as in rung_speed.py.
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def _timed(function, totals: dict, key: str, clock=time.perf_counter):
+    """``function`` with its time by ``clock`` added to ``totals[key]``."""
 
     def wrapper(*args):
         t0 = clock()
@@ -47,7 +51,7 @@ def _timed(function, totals: dict, key: str):
     return wrapper
 
 
-def measure(n_humans: int, seconds: float) -> dict[str, float]:
+def measure(n_humans: int, seconds: float, clock: str = "wall", probe: bool = True) -> dict[str, float]:
     env = CrowdNavEnv(world="mujoco", n_humans=n_humans)
     world = env.unwrapped.world
     model, data = world.model, world.data
@@ -56,8 +60,13 @@ def measure(n_humans: int, seconds: float) -> dict[str, float]:
     totals = {"env": 0.0, "raw": 0.0, "world": 0.0, "controller": 0.0}
     # Instance attributes shadow the methods, so the world and its controller
     # report their own share (timer overhead ~0.2 µs a call, ~5 µs a step).
-    world.step = _timed(world.step, totals, "world")
-    world.controller.wheel_speeds = _timed(world.controller.wheel_speeds, totals, "controller")
+    timer = CLOCKS[clock]
+    world.step = _timed(world.step, totals, "world", timer)
+    compiled = getattr(world, "_kernels", None) is not None
+    # A probe on the compiled tick would put the Python one back; without
+    # --no-probe the Python controller pays its timer (2 clock reads a tick).
+    if probe and not compiled:
+        world.controller.wheel_speeds = _timed(world.controller.wheel_speeds, totals, "controller", timer)
     steps = episodes = 0
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
@@ -66,13 +75,13 @@ def measure(n_humans: int, seconds: float) -> dict[str, float]:
         while True:
             action = policy.act(obs)
             mujoco.mj_copyData(shadow, model, data)
-            t0 = time.perf_counter()
+            t0 = timer()
             obs, _, terminated, truncated, _ = env.step(action)
-            t1 = time.perf_counter()
+            t1 = timer()
             shadow.ctrl[:] = data.ctrl  # this step's human targets, the last wheel targets
-            t2 = time.perf_counter()
+            t2 = timer()
             mujoco.mj_step(model, shadow, world.control_ticks * world.substeps)
-            t3 = time.perf_counter()
+            t3 = timer()
             totals["env"] += t1 - t0
             totals["raw"] += t3 - t2
             steps += 1
@@ -87,6 +96,8 @@ def measure(n_humans: int, seconds: float) -> dict[str, float]:
         "world_ratio": totals["world"] / totals["raw"],
         "steps": steps,
         "episodes": episodes,
+        "compiled": compiled,
+        "probed": probe and not compiled,
     }
 
 
@@ -104,20 +115,27 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0, help="measuring time per crowd size")
     parser.add_argument("--skip-eval", action="store_true", help="skip the 500-case evaluation")
     parser.add_argument("--workers", type=int, default=2, help="processes for the evaluation")
+    parser.add_argument("--clock", choices=list(CLOCKS), default="wall",
+                        help="wall: time.perf_counter; cpu: the process's CPU time, which a machine shared with "
+                             "other jobs disturbs less (both the env step and the raw mj_step are read by it)")
+    parser.add_argument("--no-probe", action="store_true",
+                        help="do not time the controller calls apart (the ratio then pays no timer for them; the "
+                             "compiled controller tick is never timed apart)")
     args = parser.parse_args()
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
-          f"mujoco {mujoco.__version__}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+          f"mujoco {mujoco.__version__}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {args.clock} clock")
     print(f"{'humans':>6}  {'env.step/s':>10}  {'env.step':>8}  {'world.step':>10}  {'controller':>10}  "
           f"{'raw 125':>7}  {'ratio':>5}  {'world/raw':>9}  {'steps':>6}   (ms per env step)")
     for n in (5, 10):
-        m = measure(n, args.seconds)
+        m = measure(n, args.seconds, args.clock, probe=not args.no_probe)
         flag = "ok" if m["ratio"] <= TARGET_OVERHEAD else f"over {TARGET_OVERHEAD}"
         print(f"{n:>6}  {m['env_steps_per_s']:>10.0f}  {m['env_ms']:>8.3f}  {m['world_ms']:>10.3f}  "
-              f"{m['controller_ms']:>10.3f}  {m['raw_ms']:>7.3f}  {m['ratio']:>5.2f}  {m['world_ratio']:>9.2f}  "
+              f"{format(m['controller_ms'], '.3f') if m['probed'] else 'compiled' if m['compiled'] else '-':>10}  {m['raw_ms']:>7.3f}  {m['ratio']:>5.2f}  {m['world_ratio']:>9.2f}  "
               f"{m['steps']:>6}   {flag}")
     print("ratio = env.step / raw mj_step(model, data, 125) from the same states; controller = the 25\n"
-          "TrackingController calls inside world.step; env.step - world.step = ORCA, observation, reward")
+          "TrackingController calls inside world.step (\"compiled\": the compiled controller tick, mjcrowd.jit,\n"
+          "not timed apart; MJCROWD_JIT=0 runs the Python one); env.step - world.step = ORCA, observation, reward")
     print("render fps: see benchmarks/render_fps.py")
     if not args.skip_eval:
         wall, summary = evaluate_orca(args.workers)

@@ -1,13 +1,15 @@
 """What the compiled tick loop (``mjcrowd.jit``, numba) gains and costs.
 
-    python benchmarks/tick_kernels.py [--humans 5 10] [--rounds 5] [--steps 200] [--clock cpu]
+    python benchmarks/tick_kernels.py [--humans 5 10] [--rounds 5] [--steps 200] [--clock cpu] [--mujoco]
 
 Prints, in this order:
 
 - env.step per rung as a ratio to ``holonomic``: the ``unicycle`` rung with
   the compiled ticks and the same rung with the Python ticks (its world's
   ``_kernels`` set to None), interleaved in one process, the ORCA robot
-  driving, the same cases for each (``rung_speed.seconds_per_step``);
+  driving, the same cases for each (``rung_speed.seconds_per_step``); with
+  ``--mujoco`` the ``mujoco`` rung too, with its compiled controller tick
+  and with the Python one;
 - what a process pays to start: ``import numba``; the first unicycle world
   and its first step with an empty numba cache (the compile), with that
   cache filled (a later process), and with ``MJCROWD_JIT=0`` (no numba);
@@ -52,22 +54,28 @@ print(t1 - t0, t2 - t1, t3 - t2, world._kernels is not None)
 """
 
 
-def step_ratios(humans: int, rounds: int, steps: int, clock: str) -> dict[str, list[float]]:
-    """Seconds per env.step: holonomic, unicycle compiled, unicycle with the Python ticks."""
+def step_ratios(humans: int, rounds: int, steps: int, clock: str, mujoco: bool) -> dict[str, list[float]]:
+    """Seconds per env.step, one value per interleaved round: holonomic, the
+    unicycle rung compiled and with the Python ticks, and with ``mujoco`` the
+    MuJoCo rung compiled and with the Python controller tick."""
     from mjcrowd.env import CrowdNavEnv
 
-    envs = {"holonomic": CrowdNavEnv(n_humans=humans, world="holonomic"),
-            "unicycle": CrowdNavEnv(n_humans=humans, world="unicycle"),
-            "unicycle, Python ticks": CrowdNavEnv(n_humans=humans, world="unicycle")}
-    if envs["unicycle"].world._kernels is None:
-        raise SystemExit("the compiled ticks are off here (mjcrowd.jit.enabled() is False)")
-    envs["unicycle, Python ticks"].world._kernels = None
+    worlds = ["unicycle", "mujoco"] if mujoco else ["unicycle"]
+    envs = {"holonomic": CrowdNavEnv(n_humans=humans, world="holonomic")}
+    for world in worlds:
+        envs[world] = CrowdNavEnv(n_humans=humans, world=world)
+        envs[f"{world}, Python ticks"] = python = CrowdNavEnv(n_humans=humans, world=world)
+        if envs[world].world._kernels is None:
+            raise SystemExit("the compiled ticks are off here (mjcrowd.jit.enabled() is False)")
+        python.world._kernels = None
     for env in envs.values():
         seconds_per_step(env, 20, 900)
     times: dict[str, list[float]] = {name: [] for name in envs}
     for round_ in range(rounds):
         for name, env in envs.items():
             times[name].append(seconds_per_step(env, steps, 1000 + 50 * round_, CLOCKS[clock]))
+    for env in envs.values():
+        env.close()
     return times
 
 
@@ -111,18 +119,21 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=200, help="env steps per rung per round")
     parser.add_argument("--clock", choices=list(CLOCKS), default="cpu")
     parser.add_argument("--skip-start-up", action="store_true", help="only the step ratios")
+    parser.add_argument("--mujoco", action="store_true", help="the MuJoCo rung too (its compiled controller tick)")
     args = parser.parse_args(argv)
     print(f"machine: {platform.machine()} ({platform.processor() or 'cpu'}), python {platform.python_version()}, "
           f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, load average {os.getloadavg()[0]:.1f}")
     for humans in args.humans:
-        times = step_ratios(humans, args.rounds, args.steps, args.clock)
+        times = step_ratios(humans, args.rounds, args.steps, args.clock, args.mujoco)
         medians = {name: statistics.median(values) for name, values in times.items()}
         print(f"\n{humans} humans: env.step, ORCA robot, median of {args.rounds} interleaved rounds of {args.steps}")
         print(f"{'rung':<26}{'ms/step':>10}{'x holonomic':>14}  per round")
         for name, values in times.items():
             per_round = " ".join(f"{v / h:.2f}" for v, h in zip(values, times["holonomic"]))
             print(f"{name:<26}{medians[name] * 1e3:>10.3f}{medians[name] / medians['holonomic']:>14.2f}  {per_round}")
-        print(f"compiled / Python ticks: {medians['unicycle'] / medians['unicycle, Python ticks']:.2f}")
+        for world in ("unicycle", "mujoco"):
+            if world in medians:
+                print(f"{world}: compiled / Python ticks {medians[world] / medians[f'{world}, Python ticks']:.2f}")
     if not args.skip_start_up:
         print("\nstart-up, fresh processes, wall seconds")
         for label, seconds in start_up():

@@ -209,3 +209,58 @@ def test_random_next_points_through_ten_humans_stay_sane():
     assert contacts > 0  # the contacts were exercised
     assert human_speed < 1.5 and robot_speed < 1.5
     assert np.all(np.isfinite(world.data.qpos))
+
+
+# -- the compiled controller tick (mjcrowd.jit) --------------------------------
+
+
+@pytest.mark.parametrize("robot, delay, feedforward", [
+    ("scout_mini", 0.0, True), ("scout_mini", 0.0, False), ("scout_mini", 0.05, True),
+    ("kobuki", 0.0, True), ("kobuki", 0.05, False),
+])
+def test_compiled_controller_ticks_are_the_python_ones_bit_for_bit(robot, delay, feedforward):
+    """The MuJoCo world with the compiled controller tick and with the Python
+    one (its ``_kernels`` None) on the same random next points among humans
+    who walk into the robot: the same physics, bit for bit, every tick
+    (the logs), every report and the controller's state; a probe on the
+    controller still sees every call (the Python ticks run for it)."""
+    from mjcrowd import jit
+
+    if not jit.enabled():
+        pytest.skip("the compiled ticks are off here (mjcrowd.jit.enabled)")
+    import dataclasses
+
+    base = EnvConfig(n_humans=3, world="mujoco", robot_model=robot)
+    config = dataclasses.replace(base, tracking=dataclasses.replace(base.tracking, feedforward=feedforward),
+                                 actuation_delay=delay)
+    compiled, python = MujocoWorld(config), MujocoWorld(config)
+    python._kernels = None
+    assert compiled._kernels is not None and compiled.delay_ticks == round(delay / compiled.tick_dt)
+    rng = np.random.default_rng(17 + 5 * (robot == "kobuki") + 3 * bool(delay) + feedforward)
+    for episode in range(2):
+        humans = [tuple(rng.uniform(-1.2, 1.2, 2)) for _ in range(3)]
+        case = Scenario.from_positions((0.0, 0.0), (0.0, 4.0), humans)
+        for world in (compiled, python):
+            world.reset(case)
+        here = np.zeros(2)
+        for step in range(25):
+            here = here + rng.uniform(-0.3, 0.3, 2) * (3.0 if step % 7 == 0 else 1.0)
+            velocities = -0.8 * np.array(humans) + rng.normal(0.0, 0.3, (3, 2))  # towards the robot's start
+            got = compiled.step(here.copy(), velocities)
+            want = python.step(here.copy(), velocities)
+            assert compiled._qpos_log.tobytes() == python._qpos_log.tobytes(), (episode, step)
+            assert compiled._qvel_log.tobytes() == python._qvel_log.tobytes(), (episode, step)
+            assert compiled.data.ctrl.tobytes() == python.data.ctrl.tobytes()
+            assert got.min_gap.tobytes() == want.min_gap.tobytes() and got.contact == want.contact
+            cp, pp = compiled.controller, python.controller
+            assert (cp.point.last_command, cp.point._distance_integral, cp.point._heading_integral,
+                    cp.point.direction, cp.twist._v_integral, cp.twist._omega_integral) == (
+                pp.point.last_command, pp.point._distance_integral, pp.point._heading_integral,
+                pp.point.direction, pp.twist._v_integral, pp.twist._omega_integral)
+            assert compiled.last_step_targets.tobytes() == python.last_step_targets.tobytes()
+            if step == 20:  # a probe on the controller: the Python ticks, the same run
+                calls = []
+                probe = compiled.controller.wheel_speeds
+                compiled.controller.wheel_speeds = lambda *args: calls.append(args) or probe(*args)
+        assert len(calls) == 4 * compiled.control_ticks
+        del compiled.controller.wheel_speeds

@@ -80,7 +80,9 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from mjcrowd import jit
 from mjcrowd.geometry import yaw_from_quat
+from mjcrowd.robots.scout_mini.tracking import PointTracker, TrackingController
 from mjcrowd.scenarios import Scenario
 from mjcrowd.scenes import obstacle_slots
 from mjcrowd.worlds.base import StepReport, World, WorldState
@@ -96,6 +98,15 @@ class FrameHook:
 
     callback: Callable[[float], None]
     every: int
+
+
+def _compiled_wheels(twist) -> int | None:
+    """How many wheels the compiled tick may write for this inner loop: the
+    ``compiled_wheels`` of the class that defines its mix (None: its own Python)."""
+    for klass in type(twist).__mro__:
+        if "mix" in vars(klass) or "wheel_speeds" in vars(klass):
+            return vars(klass).get("compiled_wheels")
+    return None
 
 
 def _whole(value: float, what: str) -> int:
@@ -166,6 +177,31 @@ class MujocoWorld(World):
         self._ready = False  # step may run: reset, and no physics failure since
         self._state: WorldState | None = None
         self._stats: dict | None = None
+        # The compiled controller tick (mjcrowd.jit, mjcrowd.worlds.mujoco_kernels):
+        # for the built-in tracking layer only (a robot's own controller, or
+        # one with a probe set on it, runs its own Python), and not while a
+        # crowd re-sets the humans at every tick (human_tick).
+        self._kernels = None
+        controller = self.controller
+        if (isinstance(controller, TrackingController)
+                and type(controller).wheel_speeds is TrackingController.wheel_speeds
+                and type(controller).actuator_targets is TrackingController.actuator_targets
+                and type(controller.point) is PointTracker
+                and _compiled_wheels(controller.twist) == len(scene.wheel_ctrl)
+                and jit.enabled()):
+            from mjcrowd import jit_math
+
+            if jit_math.self_check():
+                from mjcrowd.robots.scout_mini import tracking_kernels
+                from mjcrowd.worlds import mujoco_kernels
+
+                self._kernels = mujoco_kernels
+                self._tracking_kernels = tracking_kernels
+                self._constants = np.concatenate([
+                    tracking_kernels.tracker_constants(controller.point),
+                    tracking_kernels.twist_constants(controller.twist),
+                    [self.control_ticks, self.delay_ticks, self.dt, float(tracking.feedforward)]])
+                self._io = np.zeros(mujoco_kernels.IO)
 
     # -- World interface ---------------------------------------------------
 
@@ -241,42 +277,47 @@ class MujocoWorld(World):
         reference = None
         self._previous_target, self._target = self._target, target
         hooks, ticks_before = self._frame_hooks, self._steps * ticks  # added during the step: from the next
-        for tick in range(1, ticks + 1):
-            x, y, _, qw, qx, qy, qz = robot_qpos.tolist()
-            vx, vy, _, _, _, yaw_rate = robot_qvel.tolist()
-            if tick == delay + 1:  # the new point reaches the tracking layer
-                tracked, x0, y0, offset = target, x, y, delay
-                step_x, step_y = target[0] - x0, target[1] - y0
-                speed = math.hypot(step_x, step_y) / dt if feedforward else 0.0
-                segment = True
-            if segment is None:  # no command yet: the wheels hold still
-                wheel_ctrl[:] = 0.0
-            else:
-                yaw = yaw_from_quat((qw, qx, qy, qz))
-                forward = vx * cos(yaw) + vy * sin(yaw)
-                if feedforward:
-                    fraction = (tick - offset) / ticks
-                    reference = (x0 + fraction * step_x, y0 + fraction * step_y)
-                wheel_ctrl[:] = wheel_speeds((x, y, yaw), (forward, yaw_rate), tracked, reference, speed)
-            if human_tick is not None:
-                velocities = human_tick((self._steps * ticks + tick - 1) * self.tick_dt, scene.human_positions(),
-                                        scene.human_velocities(), np.array([x, y]), np.array([vx, vy]))
-                if velocities is not None:
-                    human_ctrl[:] = velocities
-            mj_step(model, data, substeps)
-            qpos_log[tick] = qpos
-            qvel_log[tick] = qvel
-            contact_log[tick] = contacts
-            if obstacle_contact is not None:
-                obstacle_log[tick] = obstacle_contact[0]
-            if hooks:
-                now = ticks_before + tick
-                for hook in hooks:
-                    if now % hook.every == 0:
-                        self._call_frame_hook(hook.callback, now * self.tick_dt)
+        controller = self.controller
+        if (self._kernels is not None and human_tick is None and "wheel_speeds" not in vars(controller)
+                and "actuator_targets" not in vars(controller)):
+            self._compiled_ticks(target, qpos, qvel, contacts, obstacle_contact, hooks, ticks_before)
+        else:
+            for tick in range(1, ticks + 1):
+                x, y, _, qw, qx, qy, qz = robot_qpos.tolist()
+                vx, vy, _, _, _, yaw_rate = robot_qvel.tolist()
+                if tick == delay + 1:  # the new point reaches the tracking layer
+                    tracked, x0, y0, offset = target, x, y, delay
+                    step_x, step_y = target[0] - x0, target[1] - y0
+                    speed = math.hypot(step_x, step_y) / dt if feedforward else 0.0
+                    segment = True
+                if segment is None:  # no command yet: the wheels hold still
+                    wheel_ctrl[:] = 0.0
+                else:
+                    yaw = yaw_from_quat((qw, qx, qy, qz))
+                    forward = vx * cos(yaw) + vy * sin(yaw)
+                    if feedforward:
+                        fraction = (tick - offset) / ticks
+                        reference = (x0 + fraction * step_x, y0 + fraction * step_y)
+                    wheel_ctrl[:] = wheel_speeds((x, y, yaw), (forward, yaw_rate), tracked, reference, speed)
+                if human_tick is not None:
+                    velocities = human_tick((self._steps * ticks + tick - 1) * self.tick_dt, scene.human_positions(),
+                                            scene.human_velocities(), np.array([x, y]), np.array([vx, vy]))
+                    if velocities is not None:
+                        human_ctrl[:] = velocities
+                mj_step(model, data, substeps)
+                qpos_log[tick] = qpos
+                qvel_log[tick] = qvel
+                contact_log[tick] = contacts
+                if obstacle_contact is not None:
+                    obstacle_log[tick] = obstacle_contact[0]
+                if hooks:
+                    now = ticks_before + tick
+                    for hook in hooks:
+                        if now % hook.every == 0:
+                            self._call_frame_hook(hook.callback, now * self.tick_dt)
 
-        if delay:  # the rest of this point's line runs in the next step's first ticks
-            self._carried = (target, x0, y0, step_x, step_y, speed, delay - ticks)
+            if delay:  # the rest of this point's line runs in the next step's first ticks
+                self._carried = (target, x0, y0, step_x, step_y, speed, delay - ticks)
         self._steps += 1
         self._state = self._stats = None
         self._check_physics()
@@ -292,6 +333,50 @@ class MujocoWorld(World):
         obstacle_gap = self._obstacles.swept_clearance_path(qpos_log[:, scene.robot_xy_adr]) - self._robot_radius
         return StepReport(min_gap=centre - self._reach, contact=bool(contact_log.any()),
                           obstacle_gap=obstacle_gap, obstacle_contact=bool(obstacle_log.any()))
+
+    def _compiled_ticks(self, target, qpos, qvel, contacts, obstacle_contact, hooks, ticks_before) -> None:
+        """The step's ticks with the compiled controller (``mujoco_kernels``):
+        the Python loop of ``step`` with ``controller_tick`` in place of the
+        pose, reference and controller lines, the same floats."""
+        kernels, tracking_kernels = self._kernels, self._tracking_kernels
+        scene, model, data, io, constants = self.scene, self.model, self.data, self._io, self._constants
+        point, twist = self.controller.point, self.controller.twist
+        ticks, delay = self.control_ticks, self.delay_ticks
+        # The controller's state in, this step's point, and the carried line of a delayed point (self._carried).
+        io[:tracking_kernels.CONTROLLER_STATE] = (*point._command, point._distance_integral,
+                                                  point._heading_integral, point._direction,
+                                                  twist._v_integral, twist._omega_integral)
+        carried = self._carried
+        if carried is None:
+            io[kernels.IO_SEGMENT] = 0.0
+            io[kernels.IO_TARGET_X:kernels.IO_TARGET_Y + 1] = target
+        else:
+            tracked, x0, y0, step_x, step_y, speed, offset = carried
+            io[kernels.IO_SEGMENT:kernels.IO_TARGET_Y + 1] = (1.0, *tracked, x0, y0, step_x, step_y, speed, offset,
+                                                            *target)
+        tick_kernel, mj_step, substeps = kernels.controller_tick, mujoco.mj_step, self.substeps
+        robot_qpos, robot_qvel, wheel_ctrl = scene.robot_qpos, scene.robot_qvel, scene.wheel_ctrl
+        qpos_log, qvel_log, contact_log, obstacle_log = (self._qpos_log, self._qvel_log, self._contact_log,
+                                                         self._obstacle_contact_log)
+        for tick in range(1, ticks + 1):
+            tick_kernel(constants, io, robot_qpos, robot_qvel, wheel_ctrl, tick)
+            mj_step(model, data, substeps)
+            qpos_log[tick] = qpos
+            qvel_log[tick] = qvel
+            contact_log[tick] = contacts
+            if obstacle_contact is not None:
+                obstacle_log[tick] = obstacle_contact[0]
+            if hooks:
+                now = ticks_before + tick
+                for hook in hooks:
+                    if now % hook.every == 0:
+                        self._call_frame_hook(hook.callback, now * self.tick_dt)
+        if delay:  # the rest of this point's line runs in the next step's first ticks
+            tracked_x, tracked_y, x0, y0, step_x, step_y, speed = io[kernels.IO_TRACKED_X:kernels.IO_OFFSET].tolist()
+            self._carried = ((tracked_x, tracked_y), x0, y0, step_x, step_y, speed, delay - ticks)
+        (v, omega, point._distance_integral, point._heading_integral, direction, twist._v_integral,
+         twist._omega_integral) = io[:tracking_kernels.CONTROLLER_STATE].tolist()
+        point._command, point._direction = (v, omega), int(direction)
 
     @property
     def state(self) -> WorldState:

@@ -60,6 +60,8 @@ def differential_drive_wheel_speeds(v: float, omega: float, drive: SkidSteer = D
 class DifferentialTwistTracker(TwistTracker):
     """The inner (v, ω) loop, mixed to two wheels."""
 
+    compiled_wheels = 2  # the skid-steer mix's left and right (TwistTracker.compiled_wheels)
+
     def mix(self, v: float, omega: float) -> np.ndarray:
         return differential_drive_wheel_speeds(v, omega, self.drive)
 

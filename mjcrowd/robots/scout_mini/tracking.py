@@ -386,6 +386,12 @@ class TwistTracker:
     turn-rate loss, which varies with speed and turn rate.
     """
 
+    # How many of skid_steer_wheel_speeds' (left, right, left, right) this
+    # class's mix returns: the MuJoCo world's compiled ticks
+    # (mjcrowd.worlds.mujoco_kernels) write as many. A subclass with another
+    # mix leaves it unset (None) and runs its own Python.
+    compiled_wheels: int | None = 4
+
     def __init__(self, config: TrackingConfig = TrackingConfig(), drive: SkidSteer = SkidSteer()) -> None:
         self.config = config
         self.drive = drive

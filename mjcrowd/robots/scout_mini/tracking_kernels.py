@@ -176,3 +176,56 @@ def point_commands(c, s, calls):
         out[i, 1] = omega
         states[i] = s[:TRACKER_STATE]
     return out, states
+
+
+# twist_constants(): the inner loop's and the mixer's numbers, after the tracker's.
+(T_V_KP, T_V_KI, T_V_LIMIT, T_OMEGA_KP, T_OMEGA_KI, T_OMEGA_LIMIT, T_DT, T_WHEEL_RADIUS, T_EFFECTIVE_TRACK,
+ T_WHEEL_SPEED_MAX) = range(TRACKER_CONSTANTS, TRACKER_CONSTANTS + 10)
+TWIST_CONSTANTS = 10
+# The inner loop's state after the tracker's: its two integrals.
+STATE_V_INTEGRAL, STATE_OMEGA_INTEGRAL = TRACKER_STATE, TRACKER_STATE + 1
+CONTROLLER_STATE = TRACKER_STATE + 2
+
+
+def twist_constants(twist) -> np.ndarray:
+    """A ``TwistTracker``'s numbers (its config's inner gains and its drive) as a flat float array."""
+    cfg, drive = twist.config, twist.drive
+    values = np.array([cfg.twist_v.kp, cfg.twist_v.ki, cfg.twist_v.integral_limit, cfg.twist_omega.kp,
+                       cfg.twist_omega.ki, cfg.twist_omega.integral_limit, cfg.dt, drive.wheel_radius,
+                       drive.effective_track, drive.wheel_speed_max], dtype=np.float64)
+    assert len(values) == TWIST_CONSTANTS
+    return values
+
+
+@njit
+def twist_wheel_speeds(c, s, v_command, omega_command, v_measured, omega_measured, wheels):
+    """``TwistTracker.wheel_speeds`` with ``skid_steer_wheel_speeds`` as its
+    mix: writes the wheel speeds (left, right, left, right, as many as
+    ``wheels`` holds: 2 for a differential drive) and updates the integrals in ``s``."""
+    v_error = v_command - v_measured
+    omega_error = omega_command - omega_measured
+    v_ref = v_command + c[T_V_KP] * v_error + s[STATE_V_INTEGRAL]
+    omega_ref = omega_command + c[T_OMEGA_KP] * omega_error + s[STATE_OMEGA_INTEGRAL]
+    # skid_steer_wheel_speeds; _clip(x, L) is max(-L, min(L, x)).
+    radius = c[T_WHEEL_RADIUS]
+    rim_speed_max = c[T_WHEEL_SPEED_MAX] * radius
+    turn = 0.5 * c[T_EFFECTIVE_TRACK] * omega_ref
+    turn = turn if turn < rim_speed_max else rim_speed_max
+    turn = turn if turn > -rim_speed_max else -rim_speed_max
+    limit = rim_speed_max - abs(turn)
+    v = v_ref if v_ref < limit else limit
+    v = v if v > -limit else -limit
+    left = (v - turn) / radius
+    right = (v + turn) / radius
+    for i in range(wheels.shape[0]):
+        wheels[i] = left if i % 2 == 0 else right
+    # Anti-windup: hold the integrals while a wheel sits at its limit.
+    largest = abs(left)
+    if abs(right) > largest:
+        largest = abs(right)
+    if largest < c[T_WHEEL_SPEED_MAX] * (1.0 - 1e-9):
+        for index, gain, error, lim in ((STATE_V_INTEGRAL, c[T_V_KI], v_error, c[T_V_LIMIT]),
+                                        (STATE_OMEGA_INTEGRAL, c[T_OMEGA_KI], omega_error, c[T_OMEGA_LIMIT])):
+            integral = s[index] + gain * error * c[T_DT]
+            integral = integral if integral < lim else lim
+            s[index] = integral if integral > -lim else -lim
