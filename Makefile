@@ -104,6 +104,7 @@ bench: install
 	$(PY) benchmarks/render_fps.py
 	$(PY) benchmarks/perception.py
 	$(PY) benchmarks/rung_speed.py
+	$(PY) benchmarks/tick_kernels.py --mujoco
 
 # Videos of test case 3 in the MuJoCo world, and the paper's figures
 # (Figs. 4-6) for every shipped 5-human policy, one set per world, under

@@ -11,9 +11,10 @@ Prints, in this order:
   ``--mujoco`` the ``mujoco`` rung too, with its compiled controller tick
   and with the Python one;
 - what a process pays to start: ``import numba``; the first unicycle world
-  and its first step with an empty numba cache (the compile), with that
-  cache filled (a later process), and with ``MJCROWD_JIT=0`` (no numba);
-  each a fresh process, its wall time;
+  (and MuJoCo world, with ``--mujoco``), its first and second step, with an
+  empty numba cache (the compile), with that cache filled (a later
+  process), and with ``MJCROWD_JIT=0`` (no numba); each a fresh process,
+  its wall time;
 - the install size of numba and llvmlite (their site-packages folders).
 
 ``--clock cpu`` (the process's CPU time) is the one to quote on a machine
@@ -38,19 +39,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rung_speed import CLOCKS, seconds_per_step  # noqa: E402
 
 _START = """
-import time
+import sys, time
 t0 = time.perf_counter()
 import numpy as np
 from mjcrowd.config import EnvConfig
 from mjcrowd.scenarios import Scenario
 from mjcrowd.worlds import make_world
 t1 = time.perf_counter()
-world = make_world("unicycle", EnvConfig(n_humans=5, world="unicycle"))
+world = make_world(sys.argv[1], EnvConfig(n_humans=5, world=sys.argv[1]))
 t2 = time.perf_counter()
-world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0)] * 5))
+world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (2.0, 2.0), (-2.0, 0.0)]))
 world.step(np.array([0.2, 0.1]), np.zeros((5, 2)))
 t3 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2, world._kernels is not None)
+world.step(np.array([0.4, 0.2]), np.zeros((5, 2)))
+t4 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, world._kernels is not None)
 """
 
 
@@ -79,7 +82,7 @@ def step_ratios(humans: int, rounds: int, steps: int, clock: str, mujoco: bool) 
     return times
 
 
-def start_up() -> list[tuple[str, float]]:
+def start_up(worlds: list[str]) -> list[tuple[str, float]]:
     """Wall seconds of a fresh process's start-up steps (the module docstring lists them)."""
     rows = []
     numba = subprocess.run([sys.executable, "-c", "import time; t = time.perf_counter(); import numba; "
@@ -90,12 +93,15 @@ def start_up() -> list[tuple[str, float]]:
         for label, extra in (("empty numba cache (compile)", {"NUMBA_CACHE_DIR": cache}),
                              ("filled numba cache (load)", {"NUMBA_CACHE_DIR": cache}),
                              ("MJCROWD_JIT=0 (Python ticks, no numba)", {"MJCROWD_JIT": "0"})):
-            done = subprocess.run([sys.executable, "-c", _START], env={**os.environ, **extra}, capture_output=True,
-                                  text=True, check=True)
-            imports, world, first_step, compiled = done.stdout.split()
-            rows.append((f"{label}: import mjcrowd's world", float(imports)))
-            rows.append((f"{label}: first unicycle world", float(world)))
-            rows.append((f"{label}: its first step{'' if compiled == 'True' else ' (Python)'}", float(first_step)))
+            for world in worlds:
+                done = subprocess.run([sys.executable, "-c", _START, world], env={**os.environ, **extra},
+                                      capture_output=True, text=True, check=True)
+                imports, make, first, second, compiled = done.stdout.split()
+                what = "" if compiled == "True" else ", Python"
+                rows.append((f"{label}: {world}: import the worlds", float(imports)))
+                rows.append((f"{label}: {world}: first world", float(make)))
+                rows.append((f"{label}: {world}: its first step{what}", float(first)))
+                rows.append((f"{label}: {world}: its second step{what}", float(second)))
     return rows
 
 
@@ -136,7 +142,7 @@ def main(argv=None) -> int:
                 print(f"{world}: compiled / Python ticks {medians[world] / medians[f'{world}, Python ticks']:.2f}")
     if not args.skip_start_up:
         print("\nstart-up, fresh processes, wall seconds")
-        for label, seconds in start_up():
+        for label, seconds in start_up(["unicycle", "mujoco"] if args.mujoco else ["unicycle"]):
             print(f"  {label:<66}{seconds:>8.3f}")
     print("\ninstall size")
     for label, mb in install_size():

@@ -306,12 +306,13 @@ import numpy as np
 from mjcrowd.config import EnvConfig
 from mjcrowd.jit_math import hypot_many
 from mjcrowd.scenarios import Scenario
-from mjcrowd.worlds import make_world, unicycle_kernels
-world = make_world("unicycle", EnvConfig(n_humans=2, world="unicycle"))
-world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (2.0, 0.0)]))
-world.step(np.array([0.2, 0.1]), np.zeros((2, 2)))
+from mjcrowd.worlds import make_world, mujoco_kernels, unicycle_kernels
+for name in ("unicycle", "mujoco"):
+    world = make_world(name, EnvConfig(n_humans=2, world=name))
+    world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (2.0, 0.0)]))
+    world.step(np.array([0.2, 0.1]), np.zeros((2, 2)))
 out = {}
-for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps):
+for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps, mujoco_kernels.controller_tick):
     asm = "".join(kernel.inspect_asm().values())
     ir = "".join(kernel.inspect_llvm().values())
     out[kernel.__name__] = {
@@ -341,7 +342,7 @@ def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path):
     done = subprocess.run([sys.executable, "-c", _ASM_CHECK], env=env, capture_output=True, text=True,
                           timeout=300, check=True)
     report = json.loads(done.stdout.strip().splitlines()[-1])
-    assert set(report) == {"hypot_many", "drive_step", "min_gaps"}
+    assert set(report) == {"hypot_many", "drive_step", "min_gaps", "controller_tick"}
     for name, found in report.items():
         assert found["fma"] == found["fast_flags"] == found["fmuladd"] == 0 and not found["fastmath"], (name, found)
         maths = {symbol for symbol in found["symbols"] if not symbol.startswith(("NRT_", "Py", "_Py", "numba_", "_ZN"))}
@@ -391,3 +392,13 @@ def test_compiled_ticks_without_a_writable_cache(tmp_path):
                           timeout=300, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     assert len(json.loads(done.stdout.strip().splitlines()[-1])) == 5
+
+
+def test_numba_loads_only_with_a_world_that_ticks():
+    """The holonomic world, the env and the CLI never import numba (≈ 1 s
+    to import and initialise in a process): only a unicycle or MuJoCo world does."""
+    script = ("import sys; import mjcrowd, mjcrowd.cli, mjcrowd.env; from mjcrowd.env import CrowdNavEnv; "
+              "env = CrowdNavEnv(n_humans=2, world='holonomic'); env.reset(seed=1); "
+              "env.step(env.action_space.sample()); print('numba' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, check=True)
+    assert done.stdout.split()[-1] == "False"
