@@ -122,9 +122,13 @@ def main() -> None:
                         help="do not time the controller calls apart (the ratio then pays no timer for them; the "
                              "compiled controller tick is never timed apart)")
     args = parser.parse_args()
+    # The steady state: the compiled controller tick from the first step
+    # (mjcrowd.jit; by default a process switches to it after jit.WARM_STEPS steps).
+    os.environ.setdefault("MJCROWD_JIT", "1")
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
-          f"mujoco {mujoco.__version__}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {args.clock} clock")
+          f"mujoco {mujoco.__version__}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {args.clock} clock, "
+          f"MJCROWD_JIT={os.environ['MJCROWD_JIT']}")
     print(f"{'humans':>6}  {'env.step/s':>10}  {'env.step':>8}  {'world.step':>10}  {'controller':>10}  "
           f"{'raw 125':>7}  {'ratio':>5}  {'world/raw':>9}  {'steps':>6}   (ms per env step)")
     for n in (5, 10):

@@ -18,6 +18,10 @@ measurement, then REV's, each in a fresh process (the median of its own
 interleaved rounds), and the medians of both are printed side by side, with
 each process's ratio to show the machine's noise.
 
+The compiled ticks (``mjcrowd.jit``) run from the first step
+(``MJCROWD_JIT=1`` unless set otherwise: ``MJCROWD_JIT=0`` measures the
+Python ticks); a commit without them ignores the variable.
+
 ``--clock cpu`` reads the process's CPU time instead of the wall clock: on a
 machine shared with other jobs the wall clock also counts the time the
 process waited for a core: on the project's loaded 2-core machine
@@ -166,11 +170,14 @@ def main(argv=None) -> int:
     parser.add_argument("--against", default=None, metavar="REV",
                         help="also measure commit REV through a git worktree, a process per round each, alternating")
     args = parser.parse_args(argv)
+    # The steady state: the compiled ticks from the first step (mjcrowd.jit;
+    # by default a process switches to them after jit.WARM_STEPS steps).
+    os.environ.setdefault("MJCROWD_JIT", "1")
     base = args.base or ("mujoco" if "mujoco" in args.rungs else args.rungs[0])
     if base not in args.rungs:
         parser.error(f"--base {base} is not one of --rungs")
     print(f"machine: {platform.machine()}, python {platform.python_version()}, ORCA robot, "
-          f"{time.strftime('%Y-%m-%d')}, {args.clock} clock")
+          f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, MJCROWD_JIT={os.environ['MJCROWD_JIT']}")
     if args.against:
         compare(args.against, args.rungs, args.humans, args.rounds, args.steps, args.clock)
         return 0

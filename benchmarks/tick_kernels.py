@@ -11,14 +11,17 @@ Prints, in this order:
   ``--mujoco`` the ``mujoco`` rung too, with its compiled controller tick
   and with the Python one;
 - what a process pays to start: ``import numba``; the first unicycle world
-  (and MuJoCo world, with ``--mujoco``), its first and second step, with an
-  empty numba cache (the compile), with that cache filled (a later
-  process), and with ``MJCROWD_JIT=0`` (no numba); each a fresh process,
-  its wall time;
+  (and MuJoCo world, with ``--mujoco``), its first and second step, with
+  ``MJCROWD_JIT=1`` and an empty numba cache (the compile), with that cache
+  filled (a later process), with ``MJCROWD_JIT=0`` (no numba) and unset
+  (the default: the Python ticks until ``jit.WARM_STEPS`` steps); each a
+  fresh process, its wall time;
 - the install size of numba and llvmlite (their site-packages folders).
 
-``--clock cpu`` (the process's CPU time) is the one to quote on a machine
-shared with other jobs (rung_speed.py says why).
+The step ratios run with ``MJCROWD_JIT=1`` (the kernels from the first
+step; set it to 0 and there is nothing compiled to compare). ``--clock cpu``
+(the process's CPU time) is the one to quote on a machine shared with
+other jobs (rung_speed.py says why).
 """
 
 from __future__ import annotations
@@ -70,7 +73,7 @@ def step_ratios(humans: int, rounds: int, steps: int, clock: str, mujoco: bool) 
         envs[f"{world}, Python ticks"] = python = CrowdNavEnv(n_humans=humans, world=world)
         if envs[world].world._kernels is None:
             raise SystemExit("the compiled ticks are off here (mjcrowd.jit.enabled() is False)")
-        python.world._kernels = None
+        python.world._kernels, python.world._compilable = None, False
     for env in envs.values():
         seconds_per_step(env, 20, 900)
     times: dict[str, list[float]] = {name: [] for name in envs}
@@ -92,9 +95,12 @@ def start_up(worlds: list[str]) -> list[tuple[str, float]]:
     with tempfile.TemporaryDirectory() as cache:
         for label, extra in (("empty numba cache (compile)", {"NUMBA_CACHE_DIR": cache}),
                              ("filled numba cache (load)", {"NUMBA_CACHE_DIR": cache}),
-                             ("MJCROWD_JIT=0 (Python ticks, no numba)", {"MJCROWD_JIT": "0"})):
+                             ("MJCROWD_JIT=0 (Python ticks, no numba)", {"MJCROWD_JIT": "0"}),
+                             ("MJCROWD_JIT unset (auto: Python ticks for the first steps)", {"MJCROWD_JIT": None})):
             for world in worlds:
-                done = subprocess.run([sys.executable, "-c", _START, world], env={**os.environ, **extra},
+                env = {**os.environ, "MJCROWD_JIT": "1", **extra}
+                env = {key: value for key, value in env.items() if value is not None}
+                done = subprocess.run([sys.executable, "-c", _START, world], env=env,
                                       capture_output=True, text=True, check=True)
                 imports, make, first, second, compiled = done.stdout.split()
                 what = "" if compiled == "True" else ", Python"
@@ -127,6 +133,7 @@ def main(argv=None) -> int:
     parser.add_argument("--skip-start-up", action="store_true", help="only the step ratios")
     parser.add_argument("--mujoco", action="store_true", help="the MuJoCo rung too (its compiled controller tick)")
     args = parser.parse_args(argv)
+    os.environ.setdefault("MJCROWD_JIT", "1")  # the kernels from the first step (the default waits: jit.WARM_STEPS)
     print(f"machine: {platform.machine()} ({platform.processor() or 'cpu'}), python {platform.python_version()}, "
           f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, load average {os.getloadavg()[0]:.1f}")
     for humans in args.humans:

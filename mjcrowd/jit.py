@@ -11,12 +11,14 @@ whatever the CPU has), and CPython's own ``math.hypot`` algorithm
 about 0.6 % of inputs). tests/test_unicycle_fast.py holds the kernels to
 the Python ticks; docs/performance.md has the measurements.
 
-The kernels run when ``enabled()``: numba importable, a CPython whose
+The kernels may run when ``enabled()``: numba installed, a CPython whose
 ``math.hypot`` is the algorithm copied in ``mjcrowd.jit_math`` (3.10 and
-3.11; 3.12 changed it), ``MJCROWD_JIT`` not ``0``; and when the compiled
-hypot agrees with ``math.hypot`` on a fixed set of inputs
-(``mjcrowd.jit_math.self_check``). Otherwise the Python ticks run: the
-same numbers, slower.
+3.11; 3.12 changed it), ``MJCROWD_JIT`` not ``0``; and a world loads them
+when ``worth_compiling`` (``MJCROWD_JIT=1``: at once; by default once the
+process has run ``WARM_STEPS`` steps of its kind, at the next episode's
+start) and the compiled hypot agrees with ``math.hypot`` on a fixed set of
+inputs (``mjcrowd.jit_math.self_check``). Otherwise the Python ticks run:
+the same numbers, slower.
 
 Kernels are compiled on first use and cached on disk (``cache=True``): in
 the package's ``__pycache__`` where that is writable, else in numba's
@@ -27,10 +29,11 @@ written only costs the compile again in the next process.
 from __future__ import annotations
 
 import functools
+import importlib.util
 import os
 import sys
 
-ENV_VAR = "MJCROWD_JIT"  # "0": always the Python ticks
+ENV_VAR = "MJCROWD_JIT"  # "0": always the Python ticks; "1": the kernels from the first step; else auto
 
 
 def _numba():
@@ -54,11 +57,39 @@ def njit(function):
         return numba.njit(cache=False, **options)(function)
 
 
+# A process pays ≈ 1 s to import numba and load the kernels from its cache
+# (docs/performance.md); a step saves ≈ 0.09 ms on the unicycle rung and
+# ≈ 0.35 ms on the MuJoCo rung. By default ("auto") a world switches to its
+# kernels at an episode's start once the process has run this many steps of
+# its kind with the Python ticks (about the break-even): a short run never
+# pays the start-up, a long one loses at most as much again.
+WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000}
+STEPS = {kind: 0 for kind in WARM_STEPS}  # Python-tick steps run in this process, by world kind
+
+
+def mode() -> str:
+    """``MJCROWD_JIT``: "0" never the kernels, "1" from the first step, else "auto" (``WARM_STEPS``)."""
+    value = os.environ.get(ENV_VAR, "auto")
+    return value if value in ("0", "1") else "auto"
+
+
 @functools.cache
-def enabled() -> bool:
-    """Whether the compiled ticks may run: numba importable, CPython 3.10 or
-    3.11, ``MJCROWD_JIT`` not ``0``. A world runs them when, in addition,
-    ``mjcrowd.jit_math.self_check()`` passes."""
-    if os.environ.get(ENV_VAR, "1") == "0" or _numba() is None:
+def _available() -> bool:
+    if sys.implementation.name != "cpython" or sys.version_info[:2] not in ((3, 10), (3, 11)):
         return False
-    return sys.implementation.name == "cpython" and sys.version_info[:2] in ((3, 10), (3, 11))
+    return importlib.util.find_spec("numba") is not None  # without importing it
+
+
+def enabled() -> bool:
+    """Whether the compiled ticks may run: numba installed, CPython 3.10 or
+    3.11, ``MJCROWD_JIT`` not ``0``. A world runs them when, in addition,
+    ``worth_compiling`` says so and ``mjcrowd.jit_math.self_check()`` passes."""
+    return mode() != "0" and _available()
+
+
+def worth_compiling(kind: str) -> bool:
+    """Whether a world of ``kind`` ("unicycle", "mujoco") should load its
+    kernels now: ``MJCROWD_JIT=1``, or (auto) ``WARM_STEPS[kind]`` Python-tick
+    steps of that kind already run in this process."""
+    current = mode()
+    return current == "1" or (current == "auto" and STEPS[kind] >= WARM_STEPS[kind])

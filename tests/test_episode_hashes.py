@@ -159,11 +159,24 @@ REFERENCE = {
 }
 
 
-@pytest.mark.parametrize("world", list(WORLDS))
-def test_todays_episodes_play_bit_for_bit(world):
+# The worlds with a tracking layer play with their Python ticks and with the
+# compiled ones (mjcrowd.jit; MJCROWD_JIT=0 and =1): the same fingerprints.
+TICKS = {"python": "0", "compiled": "1"}
+
+
+@pytest.mark.parametrize("world, ticks", [(world, ticks) for world in WORLDS
+                                          for ticks in (["python"] if world == "holonomic" else TICKS)])
+def test_todays_episodes_play_bit_for_bit(world, ticks, monkeypatch):
+    from mjcrowd import jit
+
+    monkeypatch.setenv(jit.ENV_VAR, TICKS[ticks])
+    if ticks == "compiled" and not jit.enabled():
+        pytest.skip("the compiled ticks are off here (mjcrowd.jit.enabled)")
     cases = {key: value for key, value in REFERENCE.items() if key[0] == world}
     assert len(cases) == len(_policies()), "every policy has a recorded fingerprint in every world"
     envs = {n: CrowdNavEnv(n_humans=n, **WORLDS[world]) for n in (5, 10)}
+    if world != "holonomic":
+        assert all((env.world._kernels is not None) == (ticks == "compiled") for env in envs.values())
     try:
         for (_, name, humans, trained), expected in cases.items():
             got = fingerprint(envs[humans], _policy(name, humans, trained))

@@ -218,7 +218,7 @@ def test_random_next_points_through_ten_humans_stay_sane():
     ("scout_mini", 0.0, True), ("scout_mini", 0.0, False), ("scout_mini", 0.05, True),
     ("kobuki", 0.0, True), ("kobuki", 0.05, False),
 ])
-def test_compiled_controller_ticks_are_the_python_ones_bit_for_bit(robot, delay, feedforward):
+def test_compiled_controller_ticks_are_the_python_ones_bit_for_bit(robot, delay, feedforward, monkeypatch):
     """The MuJoCo world with the compiled controller tick and with the Python
     one (its ``_kernels`` None) on the same random next points among humans
     who walk into the robot: the same physics, bit for bit, every tick
@@ -226,6 +226,7 @@ def test_compiled_controller_ticks_are_the_python_ones_bit_for_bit(robot, delay,
     controller still sees every call (the Python ticks run for it)."""
     from mjcrowd import jit
 
+    monkeypatch.setenv(jit.ENV_VAR, "1")  # the kernels at once (by default after jit.WARM_STEPS steps)
     if not jit.enabled():
         pytest.skip("the compiled ticks are off here (mjcrowd.jit.enabled)")
     import dataclasses
@@ -234,7 +235,7 @@ def test_compiled_controller_ticks_are_the_python_ones_bit_for_bit(robot, delay,
     config = dataclasses.replace(base, tracking=dataclasses.replace(base.tracking, feedforward=feedforward),
                                  actuation_delay=delay)
     compiled, python = MujocoWorld(config), MujocoWorld(config)
-    python._kernels = None
+    python._kernels, python._compilable = None, False
     assert compiled._kernels is not None and compiled.delay_ticks == round(delay / compiled.tick_dt)
     rng = np.random.default_rng(17 + 5 * (robot == "kobuki") + 3 * bool(delay) + feedforward)
     for episode in range(2):

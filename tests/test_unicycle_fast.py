@@ -159,14 +159,43 @@ def test_unicycle_world_trajectories_are_the_references_bit_for_bit(robot, delay
 jit = pytest.importorskip("mjcrowd.jit")
 
 
-def test_the_compiled_ticks_run_here():
-    """numba is a dependency: the worlds run the compiled ticks unless MJCROWD_JIT=0 says not."""
-    if os.environ.get(jit.ENV_VAR) == "0":
-        pytest.skip("MJCROWD_JIT=0")
+@pytest.fixture
+def eager(monkeypatch):
+    """MJCROWD_JIT=1: a world loads its kernels at once (by default it waits
+    for jit.WARM_STEPS steps in the process)."""
+    monkeypatch.setenv(jit.ENV_VAR, "1")
+
+
+def test_the_compiled_ticks_run_here(eager):
+    """numba is a dependency: with MJCROWD_JIT=1 the worlds run the compiled ticks from the start."""
     from mjcrowd.jit_math import self_check
 
     assert jit.enabled() and self_check()
     assert make_world("unicycle", EnvConfig(n_humans=1, world="unicycle"))._kernels is not None
+
+
+def test_by_default_a_world_switches_to_its_kernels_after_the_warm_steps(monkeypatch):
+    """MJCROWD_JIT unset: the Python ticks (no numba) until the process has
+    run jit.WARM_STEPS steps of the kind, then the kernels from the next
+    episode's start; the episodes are the same either way."""
+    if not jit.enabled():
+        pytest.skip("the compiled ticks are off here (mjcrowd.jit.enabled)")
+    monkeypatch.delenv(jit.ENV_VAR, raising=False)
+    monkeypatch.setitem(jit.STEPS, "unicycle", jit.WARM_STEPS["unicycle"] - 3)
+    config = EnvConfig(n_humans=2, world="unicycle")
+    world, reference = make_world("unicycle", config), make_world("unicycle", config)
+    reference._compilable = False  # the Python ticks throughout
+    case = Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (-1.0, 2.0)])
+    for episode in range(2):
+        for w in (world, reference):
+            w.reset(case)
+        assert (world._kernels is not None) == (episode == 1)  # 3 steps short at the first start
+        for step in range(5):
+            point, velocities = np.array([0.2 * step, 0.15 * step]), np.full((2, 2), 0.1)
+            got, want = world.step(point, velocities), reference.step(point, velocities)
+            assert got.min_gap.tobytes() == want.min_gap.tobytes()
+            assert world.last_step_trace.tobytes() == reference.last_step_trace.tobytes()
+    assert reference._kernels is None
 
 
 def _compiled():
@@ -181,7 +210,7 @@ def _compiled():
     return hypot_many, tracking_kernels, unicycle_kernels
 
 
-def test_compiled_hypot_is_math_hypot_bit_for_bit():
+def test_compiled_hypot_is_math_hypot_bit_for_bit(eager):
     """CPython's hypot (not libm's, which differs in the last bit for ~0.6 % of these)."""
     hypot_many, _, _ = _compiled()
     rng = np.random.default_rng(5)
@@ -195,7 +224,7 @@ def test_compiled_hypot_is_math_hypot_bit_for_bit():
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
-def test_compiled_point_tracker_is_the_reference_bit_for_bit(name):
+def test_compiled_point_tracker_is_the_reference_bit_for_bit(name, eager):
     """``point_command`` call by call against the reference tracker, state included."""
     _, tracking_kernels, _ = _compiled()
     config = CONFIGS[name]
@@ -221,7 +250,7 @@ def test_compiled_point_tracker_is_the_reference_bit_for_bit(name):
 def _worlds(config):
     """The same world twice: the compiled ticks and the Python ones."""
     compiled, python = make_world("unicycle", config), make_world("unicycle", config)
-    python._kernels = None
+    python._kernels, python._compilable = None, False
     return compiled, python
 
 
@@ -231,7 +260,7 @@ def _worlds(config):
     ("scout_mini", 0.0, True, "footprint shape"),  # the gaps from the chassis's box (numpy, the same trace)
     ("kobuki", DEFAULT_ACTUATION_DELAY, True, "obstacles"),  # the swept wall check on the trace
 ])
-def test_compiled_unicycle_world_is_the_python_one_bit_for_bit(robot, delay, feedforward, extras):
+def test_compiled_unicycle_world_is_the_python_one_bit_for_bit(robot, delay, feedforward, extras, eager):
     """Trace, state, tracker and every robot-human (and wall) gap of random
     episodes with humans around the robot, and the episodes' poses against
     the reference ticks (tests/unicycle_reference.py) within 1e-9 m (they are equal)."""
@@ -276,7 +305,7 @@ def test_compiled_unicycle_world_is_the_python_one_bit_for_bit(robot, delay, fee
             assert ct.direction == pt.direction and type(ct.direction) is int
 
 
-def test_compiled_min_gaps_are_closest_approach_bit_for_bit():
+def test_compiled_min_gaps_are_closest_approach_bit_for_bit(eager):
     """The gap kernel against the world's numpy (closest_approach, the minimum over ticks),
     touching and crossing paths included."""
     _, _, unicycle_kernels = _compiled()
@@ -311,10 +340,13 @@ for name in ("unicycle", "mujoco"):
     world = make_world(name, EnvConfig(n_humans=2, world=name))
     world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (2.0, 0.0)]))
     world.step(np.array([0.2, 0.1]), np.zeros((2, 2)))
+    assert world._kernels is not None, name
 out = {}
 for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps, mujoco_kernels.controller_tick):
+    assert kernel.signatures, kernel
     asm = "".join(kernel.inspect_asm().values())
     ir = "".join(kernel.inspect_llvm().values())
+    assert "ret" in asm and "define" in ir, kernel
     out[kernel.__name__] = {
         "fma": len(re.findall(r"\\bvf(?:n)?m(?:add|sub)", asm)),
         "fast_flags": len(re.findall(r"\\b(?:fast|contract|reassoc|afn|nnan|ninf|arcp)\\b", ir)),
@@ -329,7 +361,7 @@ print(json.dumps(out))
 _LIBM = {"sin", "cos", "sincos", "atan2", "pow", "fmod", "hypot", "sqrt"}
 
 
-def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path):
+def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path, eager):
     """What could make the compiled floats depend on the CPU: a multiply and
     an add contracted into an FMA (AVX2 and AVX-512 both have it), fast-math
     flags, or a vectorised maths library (SVML, libmvec). numba compiles
@@ -338,7 +370,7 @@ def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path):
     in this CPU's machine code. Compiled afresh in a subprocess (numba shows
     no assembly for kernels loaded from its cache)."""
     _compiled()
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), jit.ENV_VAR: "1"}
     done = subprocess.run([sys.executable, "-c", _ASM_CHECK], env=env, capture_output=True, text=True,
                           timeout=300, check=True)
     report = json.loads(done.stdout.strip().splitlines()[-1])
@@ -380,13 +412,13 @@ print(world.last_step_trace[-1].tolist())
 """
 
 
-def test_compiled_ticks_without_a_writable_cache(tmp_path):
+def test_compiled_ticks_without_a_writable_cache(tmp_path, eager):
     """Installed where numba can write no cache (a read-only site-packages
     and home): numba refuses ``cache=True`` ("no locator available"), and
     the kernels compile in each process instead. Simulated by leaving numba
     only a locator that never applies (the zip-file one)."""
     _compiled()
-    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator"}
+    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator", jit.ENV_VAR: "1"}
     env.pop("NUMBA_CACHE_DIR", None)
     done = subprocess.run([sys.executable, "-c", _NO_CACHE_CHECK], env=env, capture_output=True, text=True,
                           timeout=300, cwd=tmp_path)
@@ -394,9 +426,10 @@ def test_compiled_ticks_without_a_writable_cache(tmp_path):
     assert len(json.loads(done.stdout.strip().splitlines()[-1])) == 5
 
 
-def test_numba_loads_only_with_a_world_that_ticks():
+def test_numba_loads_only_with_a_world_that_ticks(eager):
     """The holonomic world, the env and the CLI never import numba (≈ 1 s
-    to import and initialise in a process): only a unicycle or MuJoCo world does."""
+    to import and initialise in a process), even with MJCROWD_JIT=1: only a
+    unicycle or MuJoCo world does."""
     script = ("import sys; import mjcrowd, mjcrowd.cli, mjcrowd.env; from mjcrowd.env import CrowdNavEnv; "
               "env = CrowdNavEnv(n_humans=2, world='holonomic'); env.reset(seed=1); "
               "env.step(env.action_space.sample()); print('numba' in sys.modules)")

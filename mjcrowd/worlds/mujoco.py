@@ -180,28 +180,38 @@ class MujocoWorld(World):
         # The compiled controller tick (mjcrowd.jit, mjcrowd.worlds.mujoco_kernels):
         # for the built-in tracking layer only (a robot's own controller, or
         # one with a probe set on it, runs its own Python), and not while a
-        # crowd re-sets the humans at every tick (human_tick).
+        # crowd re-sets the humans at every tick (human_tick). Loaded here
+        # with MJCROWD_JIT=1, else at an episode's start once the process
+        # has run enough steps (jit.worth_compiling).
         self._kernels = None
         controller = self.controller
-        if (isinstance(controller, TrackingController)
-                and type(controller).wheel_speeds is TrackingController.wheel_speeds
-                and type(controller).actuator_targets is TrackingController.actuator_targets
-                and type(controller.point) is PointTracker
-                and _compiled_wheels(controller.twist) == len(scene.wheel_ctrl)
-                and jit.enabled()):
-            from mjcrowd import jit_math
+        self._compilable = (isinstance(controller, TrackingController)
+                            and type(controller).wheel_speeds is TrackingController.wheel_speeds
+                            and type(controller).actuator_targets is TrackingController.actuator_targets
+                            and type(controller.point) is PointTracker
+                            and _compiled_wheels(controller.twist) == len(scene.wheel_ctrl)
+                            and jit.enabled())
+        if self._compilable and jit.worth_compiling("mujoco"):
+            self._load_kernels()
 
-            if jit_math.self_check():
-                from mjcrowd.robots.scout_mini import tracking_kernels
-                from mjcrowd.worlds import mujoco_kernels
+    def _load_kernels(self) -> None:
+        """Switch to the compiled controller tick (imports numba, loads or compiles the kernel)."""
+        from mjcrowd import jit_math
 
-                self._kernels = mujoco_kernels
-                self._tracking_kernels = tracking_kernels
-                self._constants = np.concatenate([
-                    tracking_kernels.tracker_constants(controller.point),
-                    tracking_kernels.twist_constants(controller.twist),
-                    [self.control_ticks, self.delay_ticks, self.dt, float(tracking.feedforward)]])
-                self._io = np.zeros(mujoco_kernels.IO)
+        self._compilable = False  # decided once
+        if not jit_math.self_check():
+            return
+        from mjcrowd.robots.scout_mini import tracking_kernels
+        from mjcrowd.worlds import mujoco_kernels
+
+        controller = self.controller
+        self._tracking_kernels = tracking_kernels
+        self._constants = np.concatenate([
+            tracking_kernels.tracker_constants(controller.point),
+            tracking_kernels.twist_constants(controller.twist),
+            [self.control_ticks, self.delay_ticks, self.dt, float(controller.config.feedforward)]])
+        self._io = np.zeros(mujoco_kernels.IO)
+        self._kernels = mujoco_kernels
 
     # -- World interface ---------------------------------------------------
 
@@ -225,6 +235,8 @@ class MujocoWorld(World):
                              f"{len(scenario.obstacle_map)} obstacle capsules")
         self.scene.reset(scenario.robot_start, float(scenario.robot_heading), scenario.human_starts)
         self.controller.reset()
+        if self._compilable and jit.worth_compiling("mujoco"):
+            self._load_kernels()
         self._steps = 0
         self._target = self._previous_target = None
         self._carried = None
@@ -282,6 +294,8 @@ class MujocoWorld(World):
                 and "actuator_targets" not in vars(controller)):
             self._compiled_ticks(target, qpos, qvel, contacts, obstacle_contact, hooks, ticks_before)
         else:
+            if self._compilable:
+                jit.STEPS["mujoco"] += 1
             for tick in range(1, ticks + 1):
                 x, y, _, qw, qx, qy, qz = robot_qpos.tolist()
                 vx, vy, _, _, _, yaw_rate = robot_qvel.tolist()

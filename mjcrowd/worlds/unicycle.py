@@ -98,18 +98,28 @@ class UnicycleWorld(World):
         self._carried: tuple | None = None
         self._target = self._previous_target = None
         # The compiled ticks (mjcrowd.jit): for the built-in PointTracker
-        # only (a robot's own tracker class runs its own Python).
+        # only (a robot's own tracker class runs its own Python), loaded
+        # here with MJCROWD_JIT=1, else at an episode's start once the
+        # process has run enough steps (jit.worth_compiling).
         self._kernels = None
-        if type(self.tracker) is PointTracker and jit.enabled() and _kernels_agree():
-            from mjcrowd.robots.scout_mini import tracking_kernels
-            from mjcrowd.worlds import unicycle_kernels
+        self._compilable = type(self.tracker) is PointTracker and jit.enabled()
+        if self._compilable and jit.worth_compiling("unicycle"):
+            self._load_kernels()
 
-            self._kernels = unicycle_kernels
-            self._constants = np.concatenate([
-                tracking_kernels.tracker_constants(self.tracker),
-                [self.control_ticks, self.delay_ticks, self.dt, self.tick_dt, float(self._feedforward)]])
-            self._io = np.zeros(unicycle_kernels.IO)
-            self._fractions_flat = self._fractions.ravel().copy()
+    def _load_kernels(self) -> None:
+        """Switch to the compiled ticks (imports numba, loads or compiles the kernels)."""
+        self._compilable = False  # decided once
+        if not _kernels_agree():
+            return
+        from mjcrowd.robots.scout_mini import tracking_kernels
+        from mjcrowd.worlds import unicycle_kernels
+
+        self._constants = np.concatenate([
+            tracking_kernels.tracker_constants(self.tracker),
+            [self.control_ticks, self.delay_ticks, self.dt, self.tick_dt, float(self._feedforward)]])
+        self._io = np.zeros(unicycle_kernels.IO)
+        self._fractions_flat = self._fractions.ravel().copy()
+        self._kernels = unicycle_kernels
 
     def reset(self, scenario: Scenario) -> WorldState:
         n = scenario.n_humans
@@ -124,6 +134,8 @@ class UnicycleWorld(World):
         self._trace = None
         self._carried = None
         self._target = self._previous_target = None
+        if self._compilable and jit.worth_compiling("unicycle"):
+            self._load_kernels()
         if self._kernels is not None:
             self._io[self._kernels.IO_CARRIED] = 0.0
         self._state = self._make_state(np.zeros((n, 2)), scenario.human_starts.copy())
@@ -144,6 +156,8 @@ class UnicycleWorld(World):
 
         if self._kernels is not None:
             return self._step_compiled(s, target, human_velocities)
+        if self._compilable:
+            jit.STEPS["unicycle"] += 1
         ticks, delay = self.control_ticks, self.delay_ticks
         # Row k of the trace: the pose after tick k, the twist during it,
         # flat (x, y, θ, v, ω, x, ...): one array at the end, not one per row.
