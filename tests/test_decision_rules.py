@@ -119,8 +119,8 @@ def test_the_mean_rule_is_deterministic_true(checkpoints, variant):
     legacy = SacgnnPolicy(checkpoints[variant], deterministic=True)
     assert mean.rule == legacy.rule == "mean" and legacy.deterministic
     assert np.array_equal(_actions(mean, observations), _actions(legacy, observations))
-    # SACGNN and H-SACGNN default to it; SH-SACGNN to selection.
-    assert SacgnnPolicy(checkpoints[variant]).rule == ("selection" if variant == "sh-sacgnn" else "mean")
+    # SACGNN and H-SACGNN default to it; SH-SACGNN and its variants to selection.
+    assert SacgnnPolicy(checkpoints[variant]).rule == ("selection" if variant.startswith("sh-") else "mean")
 
 
 def test_bad_rules_are_refused_clearly(checkpoints):
