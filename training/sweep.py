@@ -68,7 +68,9 @@ class TrainRun:
     config: TrainConfig  # out = OUT/<name>, resume decided when it is submitted
 
     def fields(self) -> dict:
-        return {k: v for k, v in dataclasses.asdict(self.config).items() if k not in _IGNORED}
+        """The config's fields as config.json records them (JSON's lists for tuples)."""
+        recorded = json.loads(json.dumps(dataclasses.asdict(self.config)))
+        return {k: v for k, v in recorded.items() if k not in _IGNORED}
 
     @property
     def group(self) -> str:
