@@ -19,7 +19,7 @@ from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, load_m
 from mjcrowd.policies.features import network_inputs, stack_observations
 from mjcrowd.policies.networks import NetworkConfig
 from mjcrowd.policies.sacgnn import SacgnnPolicy
-from training.sac.config import TrainConfig, parse_args
+from training.sac.config import RESUMABLE, TrainConfig, parse_args
 from training.sac.imitation import collect_demonstrations, pretrain
 from training.common.logs import CsvLog
 from training.sac.replay import ReplayBuffer
@@ -560,3 +560,21 @@ def test_training_on_a_perception_rung_keeps_the_masks(tmp_path):
         ReplayBuffer(replay.capacity, replay.agents.shape[1:]).load(tmp_path / "run" / "replay.npz")
     with pytest.raises(ValueError, match="mask"):
         replay.add(**{k: v for k, v in replay.sample(2, np.random.default_rng(0)).items() if "mask" not in k})
+
+
+def test_keep_validated_keeps_every_validation_points_policy(tmp_path):
+    config = _run(tmp_path, keep_validated=True)
+    folder = tmp_path / "run" / "validated"
+    validated = _rows(tmp_path / "run" / "validation.csv")
+    files = sorted(folder.iterdir())
+    assert [f.name for f in files] == [f"episode_{int(r['episodes']):05d}.pt" for r in validated]
+    for path, row in zip(files, validated):
+        payload = load_checkpoint(path)
+        assert payload["validation"] == float(row["success"]) and payload["episodes"] == int(row["episodes"])
+        assert not any(k.startswith("critic.") for k in payload["model"])
+    # best.pt is one of them: the first with the best validation.
+    best = load_checkpoint(tmp_path / "run" / "best.pt")
+    same = load_checkpoint(folder / f"episode_{best['episodes']:05d}.pt")
+    assert all(torch.equal(v, same["model"][k]) for k, v in best["model"].items())
+    assert SacgnnPolicy(files[-1]).config.n_humans == config.n_humans
+    assert "keep_validated" in RESUMABLE

@@ -23,7 +23,9 @@ TRAIN_LOG = "train.csv"
 VALIDATION_LOG = "validation.csv"
 CURVE_FILE = "learning_curve.png"
 TENSORBOARD_DIR = "tb"
-RUN_FILES = (CONFIG_FILE, LATEST_FILE, BEST_FILE, REPLAY_FILE, TRAIN_LOG, VALIDATION_LOG, CURVE_FILE, TENSORBOARD_DIR)
+VALIDATED_DIR = "validated"  # every validation point's policy, with --keep-validated
+RUN_FILES = (CONFIG_FILE, LATEST_FILE, BEST_FILE, REPLAY_FILE, TRAIN_LOG, VALIDATION_LOG, CURVE_FILE, TENSORBOARD_DIR,
+             VALIDATED_DIR)
 # Fields that say how a run was asked for, not what it is.
 INVOCATION_FIELDS = frozenset({"out", "resume", "overwrite"})
 

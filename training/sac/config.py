@@ -23,7 +23,7 @@ DEVICES = ("auto", "cpu", "cuda")
 # schedule of what learns (a critic warm-up, then resumed with the actor learning, possibly at its own rate
 # over a frozen encoder). Anything else would make the run's logs and checkpoints describe two runs.
 RESUMABLE = frozenset({"rl_episodes", "log_interval", "device", "threads",
-                       "critic_warmup", "values_only", "freeze_encoder", "actor_lr"})
+                       "critic_warmup", "values_only", "freeze_encoder", "actor_lr", "keep_validated"})
 # Rules validation can judge a run by (the turn-aware rule needs the observation, not the batched features).
 VALIDATION_RULES = ("selection", "mean")
 
@@ -129,6 +129,10 @@ class TrainConfig:
     """The decision rule validation (and so best.pt) is judged by: selection or mean. Empty: the variant's own
     (selection for SH-SACGNN, mean for the others). On wheels the mean can be the better deploy rule; judge the run
     by the rule it will ship with (training.ship takes it as the deploy rule)."""
+    keep_validated: bool = False
+    """Also keep the policy of every validation point, as ``validated/episode_<N>.pt`` (a deploy checkpoint like
+    best.pt), so that the points can be compared on more cases than validation plays: the best of several
+    100-case scores overstates its test score (docs/experiments/targets.md)."""
     log_interval: int = 100
     """Write a training log row every this many RL episodes."""
     device: str = "auto"

@@ -210,8 +210,7 @@ class Trainer(TrainingRun):
         })
         if best is not None:
             # Inference needs the encoder, actor and selection network only.
-            weights = {k: v for k, v in self.agent.model.state_dict().items() if not k.startswith("critic.")}
-            save_checkpoint(self.out / run_dir.BEST_FILE, {**base, "model": weights, **best})
+            save_checkpoint(self.out / run_dir.BEST_FILE, {**self._deploy_payload(), **best})
 
     # -- decisions, validation --------------------------------------------------
 
@@ -233,7 +232,22 @@ class Trainer(TrainingRun):
         results = []
         while collector.active:
             results.extend(collector.tick(act)[1])
-        return self.log_validation(results)
+        row = self.log_validation(results)
+        if self.config.keep_validated:
+            self._save_validated(row["success"])
+        return row
+
+    def _deploy_payload(self) -> dict:
+        """What a deploy checkpoint holds: the configs and the encoder, actor and selection network."""
+        weights = {k: v for k, v in self.agent.model.state_dict().items() if not k.startswith("critic.")}
+        return {"network": network_config_to_dict(self.network_config), "env": self.env_record, "model": weights}
+
+    def _save_validated(self, success: float) -> None:
+        folder = self.out / run_dir.VALIDATED_DIR
+        folder.mkdir(exist_ok=True)
+        episodes = self.state["episodes"]
+        save_checkpoint(folder / f"episode_{episodes:05d}.pt",
+                        {**self._deploy_payload(), "validation": success, "episodes": episodes})
 
     # -- stages -----------------------------------------------------------------
 
