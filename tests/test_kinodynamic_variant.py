@@ -33,7 +33,7 @@ def _observations(n_humans=5, steps=4):
 
 def test_the_hidden_input_adds_the_heading_and_the_last_turn():
     observations = _observations()
-    batch = stack_observations(observations)
+    batch = stack_observations(observations, kinodynamic=True)
     plain_agents, plain = network_inputs(batch, 3)
     agents, hidden = network_inputs(batch, 3, kinodynamic=True)
     assert plain.shape == (5, 3) and hidden.shape == (5, 6)
@@ -45,7 +45,7 @@ def test_the_hidden_input_adds_the_heading_and_the_last_turn():
     assert hidden[0, 5] == 0.0 and np.abs(hidden[1:, 5]).max() > 0.01  # at rest first, then turning
     legacy = [{k: v for k, v in o.items() if k != "yaw_rate"} for o in observations]
     with pytest.raises(ValueError, match="yaw_rate"):
-        network_inputs(stack_observations(legacy), 3, kinodynamic=True)
+        network_inputs(stack_observations(legacy, kinodynamic=True), 3, kinodynamic=True)
 
 
 def test_the_variant_is_sh_sacgnn_with_three_more_inputs():
@@ -64,7 +64,7 @@ def test_widened_weights_decide_exactly_as_the_loaded_network_whatever_the_headi
     weights = {**SacgnnModel(kd_config).state_dict(), **widen_weights(plain.state_dict(), plain_config, kd_config)}
     kd = SacgnnModel(kd_config)
     kd.load_state_dict(weights)
-    batch = stack_observations(_observations())
+    batch = stack_observations(_observations(), kinodynamic=True)
     agents, hidden = (torch.from_numpy(x) for x in network_inputs(batch, 3))
     _, kd_hidden = (torch.from_numpy(x) for x in network_inputs(batch, 3, kinodynamic=True))
     kd_hidden[:, 3:] = torch.randn(len(kd_hidden), 3)  # any heading and turn: their weights are 0

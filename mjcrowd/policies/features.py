@@ -29,13 +29,15 @@ from mjcrowd.env.observation import EMPTY_SLOT_POSITION, POS_X, POS_Y, PREV_X, P
 from mjcrowd.policies.networks import OBSTACLE_NODE_RANGE, InputSpec, input_spec
 
 
-def stack_observations(observations: list[dict], obstacle_nodes: int = 0) -> dict[str, np.ndarray]:
-    """The arrays the networks read, stacked; ``humans_mask`` only where every
+def stack_observations(observations: list[dict], obstacle_nodes: int = 0,
+                       kinodynamic: bool = False) -> dict[str, np.ndarray]:
+    """The arrays the networks read, stacked; ``humans_mask`` (and with
+    ``kinodynamic`` ``heading`` and ``yaw_rate``) only where every
     observation has one. With ``obstacle_nodes``, also each observation's
     ``obstacle_points`` (B, obstacle_nodes, 4), computed before stacking, as
     families differ in their number of capsules."""
     keys = ["robot", "humans", "goal", "v_pref"]
-    for optional in ("humans_mask", "heading", "yaw_rate"):
+    for optional in ("humans_mask", "heading", "yaw_rate") if kinodynamic else ("humans_mask",):
         if all(optional in o for o in observations):
             keys.append(optional)
     batch = {key: np.stack([o[key] for o in observations]) for key in keys}
@@ -136,11 +138,11 @@ def inputs_and_mask(observations: list[dict], inputs: InputSpec | int, masked: b
     ``masked`` (an env with perception) or with obstacle nodes, else None:
     without perception every slot holds a human and the networks take no mask."""
     spec = input_spec(inputs)
-    batch = stack_observations(observations, spec.obstacle_nodes)
+    batch = stack_observations(observations, spec.obstacle_nodes, spec.kinodynamic)
     mask = agent_mask(batch) if masked or spec.obstacle_nodes else None
     return (*network_inputs(batch, spec.history_len, spec.kinodynamic), mask)
 
 
-def to_tensors(batch: dict[str, np.ndarray], history_len: int, device="cpu", kinodynamic: bool = False):
-    agents, hidden = network_inputs(batch, history_len, kinodynamic)
+def to_tensors(batch: dict[str, np.ndarray], history_len: int, device="cpu"):
+    agents, hidden = network_inputs(batch, history_len)
     return torch.from_numpy(agents).to(device), torch.from_numpy(hidden).to(device)

@@ -38,6 +38,8 @@ LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 VARIANTS = ("sacgnn", "h-sacgnn", "sh-sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
 KINODYNAMIC_VARIANTS = ("sh-sacgnn-kd",)
 OBSTACLE_VARIANTS = ("sh-sacgnn-obs",)
+# The variants with SH-SACGNN's selection network.
+SELECTION_VARIANTS = ("sh-sacgnn", *KINODYNAMIC_VARIANTS, *OBSTACLE_VARIANTS)
 # Graph nodes for obstacles: the nearest points of the OBSTACLE_NODES nearest capsules whose surface is within
 # OBSTACLE_NODE_RANGE of the robot's centre (``mjcrowd.policies.features.obstacle_points``).
 OBSTACLE_NODES = 4
@@ -96,7 +98,7 @@ class NetworkConfig:
 
     @property
     def uses_selection(self) -> bool:
-        return self.variant in ("sh-sacgnn", "sh-sacgnn-kd", "sh-sacgnn-obs")
+        return self.variant in SELECTION_VARIANTS
 
     @property
     def obstacle_nodes(self) -> int:
