@@ -13,15 +13,23 @@ median CPU time (``time.process_time``) of:
 Rows: social force against ORCA at 5, 10 and 20 humans on CrowdNav's open
 floor (circle_crossing), then each crowd in the ``corridor`` family (two
 walls) against the same crowd on the open floor, at 10 humans, with the
-crowd's share of both. The issue's target: both crowds under 1.5x ORCA's
+crowd's share of both. The corridor is played twice: with the walls'
+compiled kernels (the social-force wall terms and the robot's swept check,
+``mjcrowd.humans.wall_kernels`` and ``mjcrowd.few_capsules``; what a long
+run uses, ``MJCROWD_JIT=1``) and with their plain-Python twins (the same
+doubles; what a process runs before ``mjcrowd.jit.WARM_STEPS``, or with
+``MJCROWD_JIT=0``). The issue's target: both crowds under 1.5x ORCA's
 open-floor step at 10 humans.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
+
+from mjcrowd import jit
 
 from mjcrowd.env.crowdnav import CrowdNavEnv
 from mjcrowd.policies import make_policy
@@ -34,7 +42,8 @@ WALLS_AT = 10  # humans in the with/without walls rows
 class TimedRun:
     """One configuration's env, played on across rounds, with its step times."""
 
-    def __init__(self, crowd: str, n_humans: int, scenario: str) -> None:
+    def __init__(self, crowd: str, n_humans: int, scenario: str, kernels: str = "1") -> None:
+        self.kernels = kernels  # MJCROWD_JIT while this configuration plays
         self.env = CrowdNavEnv(world="holonomic", crowd=crowd, n_humans=n_humans, scenario=scenario)
         self.policy = make_policy("straight")
         self.step_times: list[float] = []
@@ -63,6 +72,7 @@ class TimedRun:
                 self.skipped.append(self.seed)
 
     def play(self, steps: int) -> None:
+        os.environ[jit.ENV_VAR] = self.kernels
         for _ in range(steps):
             action = self.policy.act(self.observation)
             start = time.process_time()
@@ -80,8 +90,10 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--steps", type=int, default=20, help="env steps per configuration per round")
     args = parser.parse_args()
-    runs = {(crowd, n, "circle_crossing"): TimedRun(crowd, n, "circle_crossing") for n in SIZES for crowd in CROWDS}
-    runs.update({(crowd, WALLS_AT, "corridor"): TimedRun(crowd, WALLS_AT, "corridor") for crowd in CROWDS})
+    runs = {(crowd, n, "circle_crossing", "1"): TimedRun(crowd, n, "circle_crossing")
+            for n in SIZES for crowd in CROWDS}
+    runs.update({(crowd, WALLS_AT, "corridor", kernels): TimedRun(crowd, WALLS_AT, "corridor", kernels)
+                 for crowd in CROWDS for kernels in ("1", "0")})
     for run in runs.values():  # warm up (imports, caches) outside the timings
         run.play(5)
         run.step_times.clear()
@@ -94,18 +106,21 @@ def main() -> None:
     print("social force against ORCA, open floor (circle_crossing):")
     print("  humans   ORCA step   SF step   ratio   |  ORCA crowd   SF crowd   ratio")
     for n in SIZES:
-        o_step, o_crowd = ms["orca", n, "circle_crossing"]
-        s_step, s_crowd = ms["social-force", n, "circle_crossing"]
+        o_step, o_crowd = ms["orca", n, "circle_crossing", "1"]
+        s_step, s_crowd = ms["social-force", n, "circle_crossing", "1"]
         print(f"  {n:6d}  {o_step:7.3f} ms  {s_step:6.3f} ms  {s_step / o_step:5.2f}x  |  {o_crowd:7.3f} ms  "
               f"{s_crowd:7.3f} ms  {s_crowd / o_crowd:5.2f}x")
     print(f"walls (corridor, 2 capsules) against none (circle_crossing), {WALLS_AT} humans:")
-    print("  crowd          open step   corridor step   ratio   | vs ORCA open step  |  open crowd   corridor crowd")
-    orca_open = ms["orca", WALLS_AT, "circle_crossing"][0]
+    print("  crowd          walls' kernels   open step   corridor step   ratio   | vs ORCA open step  |  "
+          "open crowd   corridor crowd")
+    orca_open = ms["orca", WALLS_AT, "circle_crossing", "1"][0]
     for crowd in CROWDS:
-        (open_step, open_crowd), (walls_step, walls_crowd) = (ms[crowd, WALLS_AT, "circle_crossing"],
-                                                              ms[crowd, WALLS_AT, "corridor"])
-        print(f"  {crowd:13s}  {open_step:7.3f} ms   {walls_step:9.3f} ms   {walls_step / open_step:5.2f}x  |  "
-              f"{walls_step / orca_open:5.2f}x            |  {open_crowd:7.3f} ms   {walls_crowd:7.3f} ms")
+        for kernels, name in (("1", "compiled"), ("0", "Python")):
+            (open_step, open_crowd), (walls_step, walls_crowd) = (ms[crowd, WALLS_AT, "circle_crossing", "1"],
+                                                                  ms[crowd, WALLS_AT, "corridor", kernels])
+            print(f"  {crowd:13s}  {name:14s}  {open_step:7.3f} ms   {walls_step:9.3f} ms   "
+                  f"{walls_step / open_step:5.2f}x  |  {walls_step / orca_open:5.2f}x            |  "
+                  f"{open_crowd:7.3f} ms   {walls_crowd:7.3f} ms")
     for key, run in runs.items():
         if run.skipped:
             print(f"{key}: skipped cases that cannot be placed: {run.skipped}")

@@ -63,7 +63,13 @@ def njit(function):
 # kernels at an episode's start once the process has run this many steps of
 # its kind with the Python ticks (about the break-even): a short run never
 # pays the start-up, a long one loses at most as much again.
-WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000}
+#
+# Two smaller kernels count calls instead of steps (``loaded_after_warm_up``),
+# at the same break-even: the social-force walls' terms
+# (``mjcrowd.humans.wall_kernels``; ≈ 60 µs a call saved at 10 humans and a
+# corridor's 2 walls, called once a kinematic step and at every tick in
+# MuJoCo) and the robot's swept wall check (``mjcrowd.few_capsules``; ≈ 10 µs).
+WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "walls": 15_000, "swept": 100_000}
 STEPS = {kind: 0 for kind in WARM_STEPS}  # Python-tick steps run in this process, by world kind
 
 
@@ -93,3 +99,22 @@ def worth_compiling(kind: str) -> bool:
     steps of that kind already run in this process."""
     current = mode()
     return current == "1" or (current == "auto" and STEPS[kind] >= WARM_STEPS[kind])
+
+
+_LOADED: dict = {}  # kind -> what ``loaded_after_warm_up`` loaded (None: it cannot run)
+
+
+def loaded_after_warm_up(kind: str, load):
+    """For a kernel whose plain-Python twin gives the same doubles: ``load()``'s
+    result (loaded once per process; None where it cannot run) once
+    ``enabled()`` and ``worth_compiling(kind)``; before that None, and this
+    call is counted towards ``WARM_STEPS[kind]``."""
+    if not enabled():
+        return None
+    if kind in _LOADED:
+        return _LOADED[kind]
+    if not worth_compiling(kind):
+        STEPS[kind] += 1
+        return None
+    _LOADED[kind] = load()
+    return _LOADED[kind]

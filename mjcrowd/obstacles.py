@@ -170,8 +170,7 @@ class ObstacleMap:
         to ``end`` (2,): the segment–segment distance to every capsule's axis,
         less its radius (zero distance where the motion crosses an axis)."""
         if self._few is not None:  # the holonomic world's every step: no arrays to build
-            (px, py), (qx, qy) = np.asarray(start, dtype=float).tolist(), np.asarray(end, dtype=float).tolist()
-            return self._few.piece_clearance(px, py, qx, qy)
+            return self._few.clearance(start, end)
         return self.swept_clearance_path(np.stack([np.asarray(start, dtype=float), np.asarray(end, dtype=float)]))
 
     def swept_clearance_path(self, path) -> float:

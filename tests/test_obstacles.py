@@ -269,3 +269,31 @@ def test_figures_draw_the_walls_at_their_thickness(tmp_path):
     run_episode(env, make_policy("straight"), 1000, trajectory=trajectory)
     assert plot_trajectory(trajectory, tmp_path / "t.png", obstacles=env.unwrapped.scenario.obstacle_map).is_file()
     env.close()
+
+
+def test_the_compiled_swept_check_is_the_float_paths_bit_for_bit(monkeypatch):
+    """``mjcrowd.few_capsules``'s compiled check (numba, the C library's
+    hypot) against its Python-float twin: the same doubles on random maps,
+    pillars, standing still, steps across axes and the half-metre grid's ties."""
+    from mjcrowd import few_capsules, jit
+
+    monkeypatch.setenv(jit.ENV_VAR, "1")
+    if jit.loaded_after_warm_up("swept", few_capsules._load_kernel) is None:
+        pytest.skip("numba may not run here (mjcrowd.jit.enabled)")
+    kernel = few_capsules._load_kernel()
+    rng = np.random.default_rng(12)
+    crossings = 0
+    for case in range(300):
+        snap = (lambda x: np.round(2.0 * x) / 2.0) if case % 3 == 0 else (lambda x: x)
+        capsules = snap(rng.normal(size=(int(rng.integers(1, FEW_CAPSULES + 1)), 5)) * rng.choice([0.5, 3.0]))
+        capsules[:, 4] = np.abs(capsules[:, 4]) * 0.1
+        pillars = rng.random(len(capsules)) < 0.3
+        capsules[pillars, 2:4] = capsules[pillars, 0:2]
+        few = ObstacleMap.from_capsules(capsules)._few
+        for _ in range(20):
+            p = snap(rng.normal(size=2) * 3)
+            q = p + snap(rng.normal(size=2) * rng.choice([0.0, 1e-9, 0.05, 0.3, 3.0]))
+            compiled = kernel(few._axes_array, *p.tolist(), *q.tolist())
+            assert compiled == few.piece_clearance(*p.tolist(), *q.tolist()) == few.clearance(p, q)
+            crossings += bool((compiled == -capsules[:, 4]).any())
+    assert crossings > 100

@@ -435,3 +435,67 @@ def test_a_step_with_walls_is_its_force_then_its_keep_out_bit_for_bit():
         np.testing.assert_array_equal(got, expected)
         kept_out += not np.array_equal(expected, v)
     assert kept_out > 5  # the keep-out acted, not only the force
+
+
+def _numpy_wall_terms(z, zv, step, radius, walls, config):
+    """The wall force and the keep-out as the vectorised numpy code wrote
+    them before the kernels (the reference for the model, to rounding)."""
+    a, b, r = _complex(walls[:, 0:2]), _complex(walls[:, 2:4]), walls[:, 4]
+    ab = b - a
+    inverse = 1.0 / np.maximum(np.abs(ab) ** 2, 1e-9)
+    normal = 1j * ab / np.sqrt(np.maximum(np.abs(ab) ** 2, 1e-9))
+
+    def offsets(at):
+        start = at[:, None] - a[None]
+        along = ((start * ab.conjugate()).real * inverse).clip(0.0, 1.0)
+        away = start - along * ab
+        return np.abs(away), away
+
+    distance, away = offsets(z)
+    unit = np.where(distance <= 1e-9, normal[None], away / np.maximum(distance, 1e-9))
+    force = (config.obstacle_strength * np.exp(-np.maximum(distance - radius - r, 0.0) / config.obstacle_sigma)
+             * unit).sum(axis=1)
+    hits = offsets(z + step * zv)[0] < radius + r
+    for k in range(len(walls)):
+        inward = np.minimum((zv * unit[:, k].conjugate()).real, 0.0)
+        zv = np.where(hits[:, k], zv - inward * unit[:, k], zv)
+    return force, zv
+
+
+def test_the_wall_kernels_compiled_and_in_python_give_the_same_doubles(monkeypatch):
+    """``mjcrowd.humans.wall_kernels``: the numba kernels and the same source
+    run as plain Python agree bit for bit, and both give the vectorised
+    model to rounding. Random crowds beside random walls, some humans on a
+    wall's axis (its left normal), some steps into a wall."""
+    from mjcrowd.humans import wall_kernels
+    from mjcrowd.humans.social_force import Walls
+
+    monkeypatch.setenv("MJCROWD_JIT", "1")
+    if wall_kernels.compiled() is None:
+        pytest.skip("numba may not run here (mjcrowd.jit.enabled)")
+    rng = np.random.default_rng(7)
+    config = SocialForceConfig()
+    kept_out = 0
+    for case in range(80):
+        walls = rng.normal(size=(int(rng.integers(1, 6)), 5)) * 2
+        walls[:, 4] = np.abs(walls[:, 4]) * 0.1
+        if case % 5 == 0:
+            walls[0, 2:4] = walls[0, 0:2]  # a pillar: a point and its radius
+        n = int(rng.integers(1, 12))
+        z, zv = _complex(rng.normal(size=(n, 2)) * 2), _complex(rng.normal(size=(n, 2)) * 2)
+        if case % 3 == 0:
+            z[0] = complex(*walls[0, :2])  # on the axis
+        compiled, python = Walls(walls), Walls(walls)
+        python._kernels = lambda: None
+        assert compiled._kernels() is not None
+        results = []
+        for w in (compiled, python):
+            force, outward = w.force_and_outward(z, 0.3, config)
+            results.append((force, outward, w.keep_out(z, zv, 0.25, 0.3, outward)))
+        for got, want in zip(*results):
+            np.testing.assert_array_equal(got, want)
+        force, velocity = _numpy_wall_terms(z, zv, 0.25, 0.3, walls, config)
+        np.testing.assert_allclose(results[0][0], force, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(results[0][2], velocity, rtol=1e-12, atol=1e-12)
+        kept_out += not np.array_equal(velocity, zv)
+    assert kept_out > 5  # the keep-out acted, not only the force

@@ -91,11 +91,12 @@ from __future__ import annotations
 import numpy as np
 
 from mjcrowd.config import CONTROL_DT, KINEMATIC_WORLDS, SocialForceConfig
+from mjcrowd.humans import wall_kernels
 from mjcrowd.humans.base import Crowd
 from mjcrowd.obstacles import CAPSULE_SIZE
 
 NO_WALLS = np.zeros((0, CAPSULE_SIZE))
-_TINY = 1e-9  # below this a distance or an interaction vector has no direction
+_TINY = wall_kernels.TINY  # below this a distance or an interaction vector has no direction
 
 # Every 2-vector below is a complex number x + iy: one array operation where
 # x and y would take two, and the left normal of u is i·u. The per-step cost
@@ -176,7 +177,10 @@ def as_capsules(walls) -> np.ndarray:
 
 class Walls:
     """Capsules (K, 5) with what every step asks of them precomputed (a
-    layout's walls are fixed for an episode). Positions are complex (N,)."""
+    layout's walls are fixed for an episode). Positions are complex (N,).
+    The two terms run as loops over (human, wall) pairs
+    (``mjcrowd.humans.wall_kernels``): compiled where numba may run, else
+    in plain Python, the same doubles either way."""
 
     def __init__(self, walls) -> None:
         self.capsules = as_capsules(walls)
@@ -186,48 +190,55 @@ class Walls:
         self._inverse_length2 = 1.0 / np.maximum(length2, _TINY)
         self._normal = 1j * self._ab / np.sqrt(np.maximum(length2, _TINY))  # left normal; 0 for a pillar
         self.radius = self.capsules[:, 4]
-        # Built once, not per step (numpy's per-call overhead is most of a step's wall cost), in
-        # the shapes the step used to build: numpy multiplies complex (N, K) by (K,) and by
-        # (1, K) in different loops, which round differently.
-        self._a_row, self._ab_conjugate = self._a[None], self._ab.conjugate()
-        self._radius_row, self._normal_row = self.radius[None], self._normal[None]
+        self._compiled = None  # the compiled kernels once loaded (mjcrowd.jit: after a warm-up)
+        self._lists = (self._a.tolist(), self._ab.tolist(), self._inverse_length2.tolist(),
+                       self._normal.tolist(), self.radius.tolist())
 
     def __len__(self) -> int:
         return len(self.capsules)
 
-    def axis_offsets(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each human's distance to each wall's axis (N, K) and the offset
-        from the axis's nearest point to the human (N, K)."""
-        start = z[:, None] - self._a_row
-        along = ((start * self._ab_conjugate).real * self._inverse_length2).clip(0.0, 1.0)  # np.clip, less wrapping
-        away = start - along * self._ab
-        return np.abs(away), away
+    def _kernels(self):
+        """The compiled (wall_terms, keep_out), or None while the plain Python runs."""
+        if self._compiled is None:
+            self._compiled = wall_kernels.compiled()
+        return self._compiled
 
-    def outward(self, distance: np.ndarray, away: np.ndarray) -> np.ndarray:
-        """Unit vectors (N, K) from the walls to the humans; on an axis, its left normal."""
-        unit = away / np.maximum(distance, _TINY)
-        np.copyto(unit, self._normal_row, where=distance <= _TINY)  # np.where's result, a call cheaper
-        return unit
+    def force_and_outward(self, z: np.ndarray, radius: float, config: SocialForceConfig) -> tuple[np.ndarray, np.ndarray]:
+        """``wall_force`` (N,) complex, and the unit vectors (N, K) from each
+        wall's nearest axis point to each human (on an axis, its left normal)."""
+        kernels = self._kernels()
+        n, k = len(z), len(self)
+        strength, sigma = config.obstacle_strength, config.obstacle_sigma
+        if kernels is not None:
+            outward, force = np.empty((n, k), dtype=complex), np.empty(n, dtype=complex)
+            kernels[0](z, radius, self._a, self._ab, self._inverse_length2, self._normal, self.radius, strength, sigma,
+                       outward, force)
+            return force, outward
+        a, ab, inverse_length2, normal, wall_radius = self._lists
+        outward, force = [[0j] * k for _ in range(n)], [0j] * n
+        wall_kernels.PYTHON[0](z.tolist(), radius, a, ab, inverse_length2, normal, wall_radius, strength, sigma,
+                               outward, force)
+        return np.array(force, dtype=complex), np.array(outward, dtype=complex).reshape(n, k)
 
-    def force(self, z: np.ndarray, radius: float, config: SocialForceConfig, offsets=None) -> np.ndarray:
-        """``wall_force``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
-        distance, away = self.axis_offsets(z) if offsets is None else offsets
-        gap = np.maximum(distance - radius - self._radius_row, 0.0)
-        # gap / −σ is −(gap / σ) bit for bit (IEEE division is sign-symmetric), one call fewer.
-        amount = config.obstacle_strength * np.exp(gap / -config.obstacle_sigma)
-        return np.add.reduce(amount * self.outward(distance, away), axis=1)  # what .sum(axis=1) calls
+    def force(self, z: np.ndarray, radius: float, config: SocialForceConfig) -> np.ndarray:
+        """``wall_force``, (N,) complex."""
+        return self.force_and_outward(z, radius, config)[0]
 
-    def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float, offsets=None) -> np.ndarray:
-        """``keep_out_of_walls``, (N,) complex; ``offsets``: ``axis_offsets(z)`` where already known."""
-        end_distance, _ = self.axis_offsets(z + step * zv)
-        hits = end_distance < radius + self._radius_row
-        if not hits.any():
-            return zv
-        outward = self.outward(*(self.axis_offsets(z) if offsets is None else offsets))
-        for k in np.flatnonzero(hits.any(axis=0)):
-            inward = np.minimum((zv * outward[:, k].conjugate()).real, 0.0)
-            zv = np.where(hits[:, k], zv - inward * outward[:, k], zv)
-        return zv
+    def keep_out(self, z: np.ndarray, zv: np.ndarray, step: float, radius: float, outward=None) -> np.ndarray:
+        """``keep_out_of_walls``, (N,) complex; ``outward``: ``force_and_outward``'s
+        unit vectors at ``z`` where already known (they depend on ``z`` only)."""
+        if outward is None:
+            outward = self.force_and_outward(z, radius, SocialForceConfig())[1]
+        kernels = self._kernels()
+        if kernels is not None:
+            velocity = np.empty(len(z), dtype=complex)
+            kernels[1](z, zv, step, radius, self._a, self._ab, self._inverse_length2, self.radius, outward, velocity)
+            return velocity
+        a, ab, inverse_length2, _, wall_radius = self._lists
+        velocity = [0j] * len(z)
+        wall_kernels.PYTHON[1](z.tolist(), zv.tolist(), step, radius, a, ab, inverse_length2, wall_radius,
+                               outward.tolist(), velocity)
+        return np.array(velocity, dtype=complex)
 
 
 def group_force(positions: np.ndarray, groups, config: SocialForceConfig) -> np.ndarray:
@@ -360,7 +371,7 @@ class SocialForceCrowd(Crowd):
         """v⁰: ORCA's preferred velocity towards the goal, at most v_pref, (N, 2)."""
         return _real(self._desired(_complex(human_pos), _complex(human_goals)))
 
-    def _accelerations(self, z, zv, goals, robot_pos, robot_vel, wall_offsets=None) -> np.ndarray:
+    def _accelerations(self, z, zv, goals, robot_pos, robot_vel, wall_force=None) -> np.ndarray:
         config = self.config
         n = self.n_humans
         others, others_velocity = self._others, self._others_velocity
@@ -369,7 +380,7 @@ class SocialForceCrowd(Crowd):
         total = ((self._desired(z, goals) - zv) / config.relaxation_time
                  + _interaction(z, zv, others, others_velocity, self._reach_radii, config))
         if len(self._walls):
-            total = total + self._walls.force(z, self.human_radius, config, wall_offsets)
+            total = total + (self._walls.force(z, self.human_radius, config) if wall_force is None else wall_force)
         if self._together is not None:
             total = total + _group_force(z, self._together, config)
         return _limit(total, config.max_acceleration)
@@ -384,12 +395,13 @@ class SocialForceCrowd(Crowd):
         """One Euler step of ``step`` seconds: v + step·a, speed limited, kept out of walls; (N, 2)."""
         z, zv = _complex(human_pos), _complex(human_vel)
         walls = self._walls
-        offsets = walls.axis_offsets(z) if len(walls) else None  # the force's and the keep-out's, found once
+        # The force's unit vectors are the keep-out's: found once.
+        force, outward = walls.force_and_outward(z, self.human_radius, self.config) if len(walls) else (None, None)
         acceleration = self._accelerations(z, zv, _complex(human_goals), np.asarray(robot_pos, dtype=float).reshape(2),
-                                           np.asarray(robot_vel, dtype=float).reshape(2), offsets)
+                                           np.asarray(robot_vel, dtype=float).reshape(2), force)
         velocity = _limit(zv + step * acceleration, self.max_speed)
-        if offsets is not None:
-            velocity = walls.keep_out(z, velocity, step, self.human_radius, offsets)
+        if outward is not None:
+            velocity = walls.keep_out(z, velocity, step, self.human_radius, outward)
         return _real(velocity)
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
