@@ -59,8 +59,10 @@ class Variant(SocialForceCrowd):
 
     def _set_walls(self, walls) -> None:
         super()._set_walls(walls)
-        if not self.walls_push:
-            self._walls.force = lambda z, radius, config, offsets=None: np.zeros(len(z), dtype=complex)
+        if not self.walls_push:  # no push, the keep-out's unit vectors kept
+            terms = self._walls.force_and_outward
+            self._walls.force_and_outward = lambda z, radius, config: (np.zeros(len(z), dtype=complex),
+                                                                       terms(z, radius, config)[1])
 
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel):
         if self.substeps == 1:
