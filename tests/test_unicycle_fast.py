@@ -341,8 +341,18 @@ for name in ("unicycle", "mujoco"):
     world.reset(Scenario.from_positions((0.0, 0.0), (5.0, 5.0), [(1.0, 1.0), (2.0, 0.0)]))
     world.step(np.array([0.2, 0.1]), np.zeros((2, 2)))
     assert world._kernels is not None, name
+from mjcrowd import few_capsules
+from mjcrowd.config import SocialForceConfig
+from mjcrowd.humans.social_force import Walls
+walls = Walls([[-2.0, 1.0, 2.0, 1.0, 0.05], [0.0, -1.0, 0.0, -1.0, 0.2]])
+z = np.array([0.1 + 0.5j, 1.0 - 0.2j])
+walls.keep_out(z, z, 0.25, 0.3, walls.force_and_outward(z, 0.3, SocialForceConfig())[1])
+wall_terms, keep_out = walls._kernels()
+swept = few_capsules._load_kernel()
+swept(np.ones((1, 8)), 0.0, 0.0, 1.0, 1.0)
 out = {}
-for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps, mujoco_kernels.controller_tick):
+for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps, mujoco_kernels.controller_tick,
+               wall_terms, keep_out, swept):
     assert kernel.signatures, kernel
     asm = "".join(kernel.inspect_asm().values())
     ir = "".join(kernel.inspect_llvm().values())
@@ -358,7 +368,7 @@ print(json.dumps(out))
 """
 
 # What the kernels may call besides numba's runtime and the CPython API: scalar libm only.
-_LIBM = {"sin", "cos", "sincos", "atan2", "pow", "fmod", "hypot", "sqrt"}
+_LIBM = {"sin", "cos", "sincos", "atan2", "pow", "fmod", "hypot", "sqrt", "exp"}
 
 
 def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path, eager):
@@ -374,7 +384,8 @@ def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path, eager):
     done = subprocess.run([sys.executable, "-c", _ASM_CHECK], env=env, capture_output=True, text=True,
                           timeout=300, check=True)
     report = json.loads(done.stdout.strip().splitlines()[-1])
-    assert set(report) == {"hypot_many", "drive_step", "min_gaps", "controller_tick"}
+    assert set(report) == {"hypot_many", "drive_step", "min_gaps", "controller_tick", "wall_terms", "keep_out",
+                           "_piece_clearance"}
     for name, found in report.items():
         assert found["fma"] == found["fast_flags"] == found["fmuladd"] == 0 and not found["fastmath"], (name, found)
         maths = {symbol for symbol in found["symbols"] if not symbol.startswith(("NRT_", "Py", "_Py", "numba_", "_ZN"))}
