@@ -65,6 +65,7 @@ import math
 
 import numpy as np
 
+from mjcrowd import jit
 from mjcrowd.config import EnvConfig
 from mjcrowd.env.observation import EMPTY, RollingHistory, ViewTimeline
 from mjcrowd.geometry import wrap_angle
@@ -236,6 +237,11 @@ class Sensing:
                 scene = world.scene
                 self._lidar = MujocoLidar(scene.model, scene.data, perception.lidar, scene.robot_body_id,
                                           robot=scene.robot)
+        # The compiled pipeline (mjcrowd.perception.kernels): loaded at an
+        # episode's start with MJCROWD_JIT=1, else once the process has run
+        # enough control steps with perception (jit.worth_compiling).
+        self._kernels = None
+        self._compilable = perception is not None and jit.enabled()
         self.rng = np.random.default_rng(0)
         self._obstacles = None
         self._warming = False
@@ -250,6 +256,8 @@ class Sensing:
         static obstacles (an ``ObstacleMap``, or None: none), which the scan
         sees and the robot's map filters out of the detections."""
         self._obstacles = obstacles if obstacles is not None and len(obstacles) else None
+        if self._compilable and jit.worth_compiling("perception"):
+            self._load_kernels()
         self.timeline.reset()
         self.rng = np.random.default_rng([PERCEPTION_STREAM, int(case_seed) % 2**64])
         if self.perception is not None:
@@ -266,6 +274,19 @@ class Sensing:
             self._hook = self.world.add_frame_hook(self._on_frame, self.sample_period)
         self._warming = True
 
+    def _load_kernels(self) -> None:
+        """Switch the scan, detection and tracker to their kernels (imports numba,
+        loads or compiles them) if they pass their self-check."""
+        from mjcrowd.perception import kernels
+
+        self._compilable = False  # decided once
+        if not kernels.self_check():
+            return
+        self.tracker.use_kernels()
+        if self._lidar is not None:
+            self._lidar.use_kernels()
+        self._kernels = kernels
+
     def started(self, state) -> None:
         """After the world's reset: sample 0 (in the MuJoCo world the hook took it)."""
         if not self._hooked:
@@ -278,6 +299,8 @@ class Sensing:
 
     def stepped(self, before, after) -> None:
         self._due += self.samples_per_step
+        if self._compilable:
+            jit.STEPS["perception"] += 1
         if self._truth_per_step:
             self.timeline.record(after.robot_position, after.robot_velocity, after.robot_heading,
                                  after.human_positions, after.human_velocities, self._truth_ids)
@@ -354,14 +377,16 @@ class Sensing:
         queue its hits for ``_flush``."""
         lidar = self.lidar_config
         if self._lidar is not None:
-            ranges = self._lidar.scan(self.rng)
+            self._lidar.scan(self.rng)
             origin, heading = self._lidar.origin, self._lidar.heading
+            beams, values = self._lidar.hits()
         else:
             origin, heading = moment.robot_position, moment.robot_heading
             ranges = scan_discs(origin, heading, moment.human_positions, self._radii, lidar, self.rng,
                                 self._obstacles)
-        beams = np.isfinite(ranges).nonzero()[0]
-        self._pending.append((beams, ranges.take(beams), origin + error[:2], float(heading + error[2]),
+            beams = np.isfinite(ranges).nonzero()[0]
+            values = ranges.take(beams)
+        self._pending.append((beams, values, origin + error[:2], float(heading + error[2]),
                               (moment, error) if ends_sample else None))
 
     def _flush(self) -> None:
@@ -381,12 +406,17 @@ class Sensing:
         # are beam_directions' matrix product, one slice per scan.
         turns = np.array([[[c, s], [-s, c]] for c, s in ((math.cos(scan[3]), math.sin(scan[3])) for scan in pending)])
         directions = np.matmul(unit_directions(n), turns).reshape(-1, 2)
-        points = np.concatenate([scan[1] for scan in pending])[:, None] * directions.take(scans * n + beams, axis=0)
-        points += origins.take(scans, axis=0)
+        values = np.concatenate([scan[1] for scan in pending])
+        if self._kernels is not None:
+            points = self._kernels.place_points(values, beams, scans, directions, origins, n)
+        else:
+            points = values[:, None] * directions.take(scans * n + beams, axis=0)
+            points += origins.take(scans, axis=0)
         detection = self.detection_config
         if detection.method == "jump":
             # The map's walls are not people: their hits never reach the clusterer.
-            found = detect_scans(beams, points, scans, origins, n, detection, self._obstacles)
+            found = detect_scans(beams, points, scans, origins, n, detection, self._obstacles,
+                                 compiled=self._kernels is not None)
         else:
             bounds = np.cumsum([0, *counts]).tolist()
             found = [detect(drop_map_hits(points[a:b], self._obstacles, detection.map_filter_distance, origin,

@@ -240,6 +240,27 @@ class MujocoLidar:
         self._unbounded = np.full(len(self._candidates), np.inf)
         # A zero rbound means unbounded (planes, height fields): no culling then.
         self.cull = bool(cull) and bool((model.geom_rbound[self._candidates] > 0).all())
+        self._kernels = None  # mjcrowd.perception.kernels once use_kernels() is called
+        self._hit_beams = np.empty(n, dtype=np.int64)  # the compiled scan's hits, in beam order
+        self._hit_ranges = np.empty(n)
+        self._hit_count = 0
+        self._cast_beams = np.empty(n, dtype=np.int64)
+        self._cast_vec = np.empty((n, 3))
+
+    def use_kernels(self) -> None:
+        """Scan with the compiled cull and bookkeeping (``mjcrowd.perception.kernels``):
+        the same ranges, hits and geom ids."""
+        from mjcrowd.perception import kernels
+
+        self._kernels = kernels
+
+    def hits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The latest scan's hits: their beams and ranges, in beam order (copies)."""
+        if self._kernels is not None:
+            count = self._hit_count
+            return self._hit_beams[:count].copy(), self._hit_ranges[:count].copy()
+        beams = np.isfinite(self._ranges).nonzero()[0]
+        return beams, self._ranges.take(beams)
 
     def scan(self, rng: np.random.Generator | None = None) -> np.ndarray:
         """Ranges (n_beams,) at the current ``data`` (positions as of the
@@ -248,6 +269,8 @@ class MujocoLidar:
         np.matmul(rotation, self._mount, out=self._pnt)
         self._pnt += self.data.xpos[self.body_id]
         np.matmul(self._local_directions, rotation.T, out=self._vec)
+        if self._kernels is not None:
+            return self._compiled_scan(rotation, rng)
         ranges = self._ranges
         ranges.fill(np.inf)
         beams = self._beams_to_cast(rotation) if self.cull else None
@@ -273,6 +296,29 @@ class MujocoLidar:
         self.origin[:] = self._pnt[:2]
         self.heading = math.atan2(rotation[1, 0], rotation[0, 0])
         return ranges
+
+    def _compiled_scan(self, rotation: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """``scan`` with the kernels: the cull and the hits' bookkeeping each one call."""
+        kernels, data, model, n = self._kernels, self.data, self.model, self.config.n_beams
+        cast = -1
+        if self.cull:
+            cast = kernels.cull_beams(data.geom_xpos, data.geom_xmat, model.geom_rbound, model.geom_size,
+                                      self._candidates, self._round, self._pnt, rotation, self._vec,
+                                      self._cast_beams, self._cast_vec)
+        beams, vec = (self._every_beam, self._vec) if cast < 0 else (self._cast_beams, self._cast_vec)
+        cast = n if cast < 0 else cast
+        if cast:
+            self._multi_ray(self.model, self.data, self._pnt, vec[:cast].reshape(-1), self._groups, True,
+                            self.body_id, self._ids[:cast], self._dist[:cast], None, cast, self.config.max_range)
+        self._hit_count = count = kernels.gather_hits(beams, self._ids, self._dist, cast, self.config.max_range,
+                                                      self.geom_ids, self._ranges, self._hit_beams,
+                                                      self._hit_ranges)
+        if rng is not None and self.config.range_sigma != 0.0:
+            kernels.add_noise(self._hit_beams, self._hit_ranges, rng.normal(0.0, self.config.range_sigma, count),
+                              self._ranges)
+        self.origin[:] = self._pnt[:2]
+        self.heading = math.atan2(rotation[1, 0], rotation[0, 0])
+        return self._ranges
 
     def _beams_to_cast(self, rotation: np.ndarray) -> np.ndarray | None:
         """Indices of the beams that may hit a candidate geom; None: all of them.

@@ -133,7 +133,16 @@ class Tracker:
         self._max_coast = int(np.floor(config.max_coast_time / dt + 1e-9))
         self._P0 = config.initial_variance * np.eye(4)
         self._no_pairs = np.empty(0, dtype=int)
+        self._kernels = None  # mjcrowd.perception.kernels once use_kernels() is called
         self.reset()
+
+    def use_kernels(self) -> None:
+        """Step with the compiled bookkeeping (``mjcrowd.perception.kernels``)
+        around the same numpy products: the same tracks, bit for bit."""
+        from mjcrowd.perception import kernels
+
+        self._kernels = kernels
+        self._no_rows = np.empty((0, 4)), np.empty((0, 4, 4)), np.empty((0, 2, 2)), np.empty((0, 2))
 
     def reset(self) -> None:
         """No tracks; ids start again from 0."""
@@ -148,6 +157,8 @@ class Tracker:
         """Predict, associate ``detections`` (M, 2), update, delete, give birth;
         returns the confirmed tracks."""
         z = np.asarray(detections, dtype=float).reshape(-1, 2)
+        if self._kernels is not None:
+            return self._compiled_step(z)
         k = len(self._x)
         if k:
             self._predict()
@@ -167,6 +178,32 @@ class Tracker:
         else:
             self._birth(z)
         return self.tracks()
+
+    def _compiled_step(self, z: np.ndarray) -> Tracks:
+        """``step`` with the kernels: numpy (BLAS) keeps the filter's matrix
+        products and einsums, scipy the assignment; the rest is 4 calls."""
+        kernels, c = self._kernels, self.config
+        x, P, rows = self._x, self._P, self._no_pairs
+        cols, (xs, Ps, S_inv, residual) = rows, self._no_rows
+        if len(x):
+            x = x @ self._F.T
+            P = self._F @ P @ self._F.T
+            if len(z):
+                gate_inv, update_inv, innovation = kernels.gate_inputs(P, self._Q, self._R_gate, self._R, x, z)
+                d2 = np.einsum("kmi,kij,kmj->km", innovation, gate_inv, innovation)
+                rows, cols = _assignment()(kernels.costs(d2, c.gate))
+                rows, cols, xs, Ps, S_inv, residual = kernels.select(rows, cols, d2, c.gate, x, P, update_inv, z)
+            else:
+                P += self._Q
+        correction = Ps
+        if len(rows):
+            gain = Ps[:, :, :2] @ S_inv  # as _update computes them
+            xs = xs + np.einsum("nij,nj->ni", gain, residual)
+            correction = gain @ Ps[:, :2, :]
+        (self._x, self._P, self._ids, self._hits, self._misses, self._next_id, ids, positions, velocities,
+         sigmas) = kernels.finish(x, P, rows, cols, xs, Ps, correction, self._ids, self._hits, self._misses, z,
+                                  self._next_id, self._P0, c.max_position_sigma**2, self._max_coast, c.confirm_hits)
+        return Tracks(ids, positions, velocities, sigmas)
 
     def tracks(self, include_tentative: bool = False) -> Tracks:
         P = self._P
