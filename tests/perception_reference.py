@@ -364,13 +364,30 @@ class ReferenceMujocoLidar(MujocoLidar):
 # -- scans from real rollouts --------------------------------------------------
 
 
+def python_kernels():
+    """``mjcrowd.perception.kernels`` as plain Python (what runs without numba):
+    a fresh copy of the module, loaded with ``mjcrowd.jit.njit`` the identity."""
+    import importlib.util
+    from unittest import mock
+
+    import mjcrowd.jit
+
+    spec = importlib.util.find_spec("mjcrowd.perception.kernels")
+    module = importlib.util.module_from_spec(spec)
+    with mock.patch.object(mjcrowd.jit, "njit", lambda function: function):
+        spec.loader.exec_module(module)
+    return module
+
+
 def record_scans(n_humans: int, scenario: str | None, steps: int, seed: int = 1000) -> dict:
     """Scans of ORCA-robot episodes on the ``real`` rung, taken by a frame hook
     of its own at every scan time (after the env's): ``states`` the
     (rotation, sensor point) of each, ``ranges`` (S, n_beams) of the
     reference scan with a per-scan generator, ``fast`` the fast scan's with the
     same, ``origins`` (S, 2) and ``headings`` (S,) the sensor's planar pose;
-    ``obstacles`` the episode's ``ObstacleMap`` per scan (None: none)."""
+    ``obstacles`` the episode's ``ObstacleMap`` per scan (None: none);
+    ``kernels`` per kernel set ("compiled", "python": ``python_kernels``) the
+    (ranges, hits, geom ids, origin, heading) of a ``MujocoLidar`` scanning with them."""
     from mjcrowd.env import CrowdNavEnv
     from mjcrowd.policies import make_policy
     from mjcrowd.rungs import RUNGS
@@ -383,7 +400,14 @@ def record_scans(n_humans: int, scenario: str | None, steps: int, seed: int = 10
     reference = ReferenceMujocoLidar(scene.model, scene.data, lidar.config, scene.robot_body_id, robot=scene.robot)
     fast = MujocoLidar(scene.model, scene.data, lidar.config, scene.robot_body_id, robot=scene.robot)
     out = {"ranges": [], "fast": [], "origins": [], "headings": [], "fast_poses": [], "obstacles": [],
-           "config": lidar.config}
+           "config": lidar.config, "geom_ids": [], "kernels": {"compiled": [], "python": []}}
+    from mjcrowd.perception import kernels
+
+    with_kernels = {}
+    for name, module in (("compiled", kernels), ("python", python_kernels())):
+        with_kernels[name] = MujocoLidar(scene.model, scene.data, lidar.config, scene.robot_body_id,
+                                         robot=scene.robot)
+        with_kernels[name].use_kernels(module)
     obstacles = [None]
 
     def on_frame(_time: float) -> None:
@@ -393,6 +417,11 @@ def record_scans(n_humans: int, scenario: str | None, steps: int, seed: int = 10
         out["headings"].append(reference.heading)
         out["fast"].append(fast.scan(np.random.default_rng(k)).copy())
         out["fast_poses"].append((fast.origin.copy(), fast.heading))
+        out["geom_ids"].append(fast.geom_ids.copy())
+        for name, other in with_kernels.items():
+            ranges = other.scan(np.random.default_rng(k)).copy()
+            out["kernels"][name].append((ranges, other.hits(), other.geom_ids.copy(), other.origin.copy(),
+                                         other.heading))
         out["obstacles"].append(obstacles[0])
 
     env.world.add_frame_hook(on_frame, lidar.config.scan_period)

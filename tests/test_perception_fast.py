@@ -155,3 +155,140 @@ def test_a_batch_handles_wraps_and_rings_in_any_scan():
             wrapped += bool(labels[0] >= 0 and labels[0] == labels[-1] and labels.max() > 0)
             rings += bool((labels == 0).all())
     assert wrapped > 10 and rings > 3
+
+
+# -- the compiled pipeline (mjcrowd.perception.kernels) ---------------------------
+# Its kernels compiled and as plain Python (numba's absence) against the numpy
+# path above, exactly: the same ranges, hits, labels, detections and tracks.
+
+KERNEL_SETS = ["compiled", "python"]
+
+
+def _kernel_set(name):
+    from mjcrowd.perception import kernels
+
+    return kernels if name == "compiled" else reference.python_kernels()
+
+
+@pytest.mark.parametrize("name", KERNEL_SETS)
+def test_the_kernels_scan_is_the_reference_scan(scans, name):
+    culled = 0
+    for old, ids, pose, (ranges, (beams, values), geom_ids, origin, heading) in zip(
+            scans["ranges"], scans["geom_ids"], zip(scans["origins"], scans["headings"]), scans["kernels"][name]):
+        np.testing.assert_array_equal(ranges, old)
+        np.testing.assert_array_equal(geom_ids, ids)
+        np.testing.assert_array_equal(beams, np.flatnonzero(np.isfinite(old)))
+        np.testing.assert_array_equal(values, old[np.isfinite(old)])
+        assert beams.dtype == np.int64
+        np.testing.assert_array_equal(origin, pose[0])
+        assert heading == pose[1]
+        culled += int((ids < 0).sum())
+    assert culled > 0
+
+
+@pytest.mark.parametrize("name", KERNEL_SETS)
+def test_the_kernels_detect_and_track_as_the_reference(scans, name):
+    """Scan by scan, with the pose error and the map filter: the kernels'
+    labels, detections and tracker state are the reference's."""
+    from mjcrowd.perception.detection import detect_scans
+
+    kernels = _kernel_set(name)
+    tracker = Tracker(TrackerConfig())
+    tracker.use_kernels(kernels)
+    rng = np.random.default_rng(7)
+    old_tracker = reference.ReferenceTracker(TrackerConfig())
+    detections = tracks = 0
+    for ranges, origin, heading, obstacles in zip(scans["ranges"], scans["origins"], scans["headings"],
+                                                  scans["obstacles"]):
+        error = rng.normal(0.0, (0.05, 0.05, 0.03))
+        origin, heading = origin + error[:2], heading + error[2]
+        points = reference.beam_points(ranges, origin, heading, scans["config"])
+        old_points = reference.drop_map_hits(points, obstacles, DETECTION.map_filter_distance, origin,
+                                             DETECTION.map_filter_per_metre)
+        old_found = reference.detect(old_points, origin, DETECTION)
+        old_labels = reference.segment_jumps(old_points, DETECTION.jump_distance, DETECTION.min_points)
+        old_tracks = old_tracker.step(old_found.centres)
+        kept = np.flatnonzero(~np.isnan(old_points[:, 0]))
+        if len(kept):
+            labels, k = kernels.segment_labels(kept, old_points[kept], np.zeros(len(kept), dtype=np.int64),
+                                               len(points), DETECTION.jump_distance**2, DETECTION.min_points)
+            np.testing.assert_array_equal(labels, old_labels[kept])
+            assert k == len(old_found)
+        hit = np.flatnonzero(~np.isnan(points[:, 0]))
+        found = detect_scans(hit, points[hit], np.zeros(len(hit), dtype=np.int64), origin[None], len(points),
+                             DETECTION, obstacles, kernels=kernels)[0]
+        for field in ("centres", "half_widths", "n_points"):
+            np.testing.assert_array_equal(getattr(found, field), getattr(old_found, field), err_msg=field)
+            assert getattr(found, field).dtype == getattr(old_found, field).dtype
+        new_tracks = tracker.step(found.centres)
+        for field in ("ids", "positions", "velocities", "position_sigmas"):
+            np.testing.assert_array_equal(getattr(new_tracks, field), getattr(old_tracks, field), err_msg=field)
+        for state in ("_x", "_P", "_ids", "_hits", "_misses"):
+            np.testing.assert_array_equal(getattr(tracker, state), getattr(old_tracker, state), err_msg=state)
+        detections += len(found)
+        tracks += len(new_tracks)
+    assert detections > 2 * len(scans["ranges"]) and tracks > 2 * len(scans["ranges"])
+
+
+@pytest.mark.parametrize("name", KERNEL_SETS)
+def test_the_kernels_detect_a_batch_as_the_reference(name):
+    """Random short sweeps, a few per batch (wraps and rings anywhere in it),
+    through the kernels' ``segment_centres`` against the reference one scan
+    at a time; and the batch's tracks, fed scan by scan, against the reference tracker."""
+    from mjcrowd.perception.detection import detect_scans
+
+    kernels = _kernel_set(name)
+    rng = np.random.default_rng(12)
+    tracker, old_tracker = Tracker(), reference.ReferenceTracker(TrackerConfig())
+    tracker.use_kernels(kernels)
+    for _ in range(200):
+        n, count = int(rng.integers(2, 40)), int(rng.integers(1, 6))
+        config = DetectionConfig(jump_distance=float(rng.uniform(0.05, 0.4)), min_points=int(rng.integers(1, 4)))
+        sweeps = []
+        for _ in range(count):
+            points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0) + rng.normal(0.0, 3.0, 2)
+            points[rng.random(n) < rng.random() * 0.6] = np.nan
+            sweeps.append(points)
+        origins = rng.normal(0.0, 1.0, (count, 2))
+        beams = [np.flatnonzero(~np.isnan(p[:, 0])) for p in sweeps]
+        got = detect_scans(np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
+                           np.repeat(np.arange(count), [len(b) for b in beams]), origins, n, config, kernels=kernels)
+        for points, origin, new in zip(sweeps, origins, got):
+            old = reference.detect(points, origin, config)
+            for field in ("centres", "half_widths", "n_points"):
+                np.testing.assert_array_equal(getattr(new, field), getattr(old, field), err_msg=field)
+            np.testing.assert_array_equal(tracker.step(new.centres).as_array(),
+                                          old_tracker.step(old.centres).as_array())
+
+
+def test_mjcrowd_jit_picks_the_path_and_both_give_the_same_episode(monkeypatch):
+    """``MJCROWD_JIT=1``: the env's perception runs its kernels from the first
+    episode; ``0``: the numpy path. Observations and tracking totals are the same."""
+    from mjcrowd import jit
+    from mjcrowd.env import CrowdNavEnv
+    from mjcrowd.policies import make_policy
+    from mjcrowd.rungs import RUNGS
+
+    def rollout(mode):
+        monkeypatch.setenv(jit.ENV_VAR, mode)
+        env = CrowdNavEnv(n_humans=5, **RUNGS["real"].env_kwargs())
+        policy = make_policy("orca")
+        obs, _ = env.reset(seed=3)
+        policy.reset(np.random.default_rng(3))
+        assert (env._sensing._kernels is not None) == (mode == "1" and jit.enabled())
+        out = []
+        for _ in range(12):
+            obs, _, terminated, truncated, info = env.step(policy.act(obs))
+            out.append(([v.tobytes() for v in obs.values()], info["perception"]))
+            if terminated or truncated:
+                break
+        env.close()
+        return out
+
+    assert rollout("1") == rollout("0")
+
+
+def test_the_kernels_self_check_passes():
+    from mjcrowd.perception import kernels
+
+    assert kernels.self_check()

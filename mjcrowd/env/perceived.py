@@ -416,7 +416,7 @@ class Sensing:
         if detection.method == "jump":
             # The map's walls are not people: their hits never reach the clusterer.
             found = detect_scans(beams, points, scans, origins, n, detection, self._obstacles,
-                                 compiled=self._kernels is not None)
+                                 kernels=self._kernels)
         else:
             bounds = np.cumsum([0, *counts]).tolist()
             found = [detect(drop_map_hits(points[a:b], self._obstacles, detection.map_filter_distance, origin,

@@ -269,23 +269,21 @@ def detect(points: np.ndarray, origin: np.ndarray, config: DetectionConfig) -> D
 
 
 def detect_scans(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, origins: np.ndarray, n_beams: int,
-                 config: DetectionConfig, obstacles=None, compiled: bool = False) -> list[Detections]:
+                 config: DetectionConfig, obstacles=None, kernels=None) -> list[Detections]:
     """``detect`` on each of a batch of S scans (jump method), given by their
     hits: ``beams`` (M,) the beam of each hit, in beam order within a scan;
     ``points`` (M, 2) its world-frame point; ``scans`` (M,) its scan (0..S-1,
     non-decreasing); ``origins`` (S, 2) the sensor positions. With
     ``obstacles`` (an ``ObstacleMap``) the hits near them are dropped first,
     as ``drop_map_hits`` drops them. The same floats as one scan at a time.
-    ``compiled``: segment and centre in one kernel call
-    (``mjcrowd.perception.kernels.segment_centres``; the same floats).
+    ``kernels`` (``mjcrowd.perception.kernels``): segment and centre in one
+    call of its ``segment_centres``, with the same floats.
     """
     if _map_filter_on(obstacles, config.map_filter_distance, config.map_filter_per_metre) and len(beams):
         keep = ~_map_hits(points, origins.take(scans, axis=0), obstacles, config.map_filter_distance,
                           config.map_filter_per_metre)
         beams, points, scans = beams[keep], points[keep], scans[keep]
-    if compiled:
-        from mjcrowd.perception import kernels
-
+    if kernels is not None:
         centres, half_widths, counts, bounds = kernels.segment_centres(
             beams, points, scans, origins, n_beams, config.jump_distance**2, config.min_points,
             config.human_radius**2)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 
 import numpy as np
 
@@ -214,6 +215,29 @@ def _segments(beams, points, scans, n_beams, jump2):
 
 
 @njit
+def segment_labels(beams, points, scans, n_beams, jump2, min_points):
+    """``detection._hit_segments``: the cluster label per hit (-1 for the
+    hits of clusters under ``min_points``) and the number of clusters K."""
+    m = beams.shape[0]
+    labels = np.full(m, -1, dtype=np.int64)
+    if m == 0:
+        return labels, 0
+    segment = _segments(beams, points, scans, n_beams, jump2)
+    sizes = np.zeros(segment.max() + 1, dtype=np.int64)
+    for t in range(m):
+        sizes[segment[t]] += 1
+    renumbered = np.empty(sizes.shape[0], dtype=np.int64)  # the kept segments numbered 0..K-1
+    k = 0
+    for g in range(sizes.shape[0]):
+        renumbered[g] = k if sizes[g] >= min_points else -1
+        if sizes[g] >= min_points:
+            k += 1
+    for t in range(m):
+        labels[t] = renumbered[segment[t]]
+    return labels, k
+
+
+@njit
 def segment_centres(beams, points, scans, origins, n_beams, jump2, min_points, radius2):
     """``detect_scans`` after the map filter (jump method): centres (K, 2),
     half-widths (K,), point counts (K,) of the clusters of ``min_points`` or
@@ -221,24 +245,12 @@ def segment_centres(beams, points, scans, origins, n_beams, jump2, min_points, r
     ``jump2`` and ``radius2`` are the squares Python computed."""
     n_scans = origins.shape[0]
     m = beams.shape[0]
-    bounds = np.zeros(n_scans + 1, dtype=np.int64)
-    if m == 0:
-        return np.empty((0, 2)), np.empty(0), np.empty(0, dtype=np.int64), bounds
-    segment = _segments(beams, points, scans, n_beams, jump2)
-    sizes = np.zeros(segment.max() + 1, dtype=np.int64)
-    for t in range(m):
-        sizes[segment[t]] += 1
-    label = np.empty(sizes.shape[0], dtype=np.int64)  # the kept segments renumbered 0..K-1
-    k = 0
-    for g in range(sizes.shape[0]):
-        label[g] = k if sizes[g] >= min_points else -1
-        if sizes[g] >= min_points:
-            k += 1
+    label, k = segment_labels(beams, points, scans, n_beams, jump2, min_points)
     counts = np.zeros(k, dtype=np.int64)
     sums = np.zeros((k, 2))
     cluster_scan = np.empty(k, dtype=np.int64)
     for t in range(m):  # bincount's sums: in point order
-        c = label[segment[t]]
+        c = label[t]
         if c >= 0:
             counts[c] += 1
             sums[c, 0] += points[t, 0]
@@ -257,7 +269,7 @@ def segment_centres(beams, points, scans, origins, n_beams, jump2, min_points, r
     low = np.empty(k)
     seen = np.zeros(k, dtype=np.bool_)
     for t in range(m):
-        c = label[segment[t]]
+        c = label[t]
         if c < 0:
             continue
         bx, by = bearing[c, 0], bearing[c, 1]
@@ -283,6 +295,7 @@ def segment_centres(beams, points, scans, origins, n_beams, jump2, min_points, r
         centres[c, 0] = origins[o, 0] + bearing[c, 0] * d
         centres[c, 1] = origins[o, 1] + bearing[c, 1] * d
         half_widths[c] = 0.5 * (high[c] - low[c])
+    bounds = np.zeros(n_scans + 1, dtype=np.int64)
     for s in range(n_scans + 1):  # clusters are numbered scan by scan
         b = 0
         while b < k and cluster_scan[b] < s:
@@ -438,7 +451,7 @@ def self_check() -> bool:
     rng = np.random.default_rng(26)
     config, n_beams = DetectionConfig(), 360
     python, compiled = Tracker(), Tracker()
-    compiled.use_kernels()
+    compiled.use_kernels(sys.modules[__name__])
     people = rng.uniform(-4.0, 4.0, (6, 2))
     for step in range(12):
         beams, points, scans, origins = [], [], [], []
@@ -459,7 +472,7 @@ def self_check() -> bool:
             origins.append(origin)
         batch = (np.concatenate(beams), np.concatenate(points), np.concatenate(scans), np.array(origins), n_beams,
                  config)
-        for want, got in zip(detect_scans(*batch), detect_scans(*batch, compiled=True)):
+        for want, got in zip(detect_scans(*batch), detect_scans(*batch, kernels=sys.modules[__name__])):
             if any(getattr(want, f).tobytes() != getattr(got, f).tobytes()
                    for f in ("centres", "half_widths", "n_points")):
                 return False

@@ -247,10 +247,11 @@ class MujocoLidar:
         self._cast_beams = np.empty(n, dtype=np.int64)
         self._cast_vec = np.empty((n, 3))
 
-    def use_kernels(self) -> None:
-        """Scan with the compiled cull and bookkeeping (``mjcrowd.perception.kernels``):
-        the same ranges, hits and geom ids."""
-        from mjcrowd.perception import kernels
+    def use_kernels(self, kernels=None) -> None:
+        """Scan with the compiled cull and bookkeeping (``kernels``, by default
+        ``mjcrowd.perception.kernels``): the same ranges, hits and geom ids."""
+        if kernels is None:
+            from mjcrowd.perception import kernels
 
         self._kernels = kernels
 
