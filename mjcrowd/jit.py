@@ -9,7 +9,10 @@ then neither reassociate nor contract a multiply and an add into an FMA,
 whatever the CPU has), and CPython's own ``math.hypot`` algorithm
 (``python_hypot``; libm's ``hypot`` differs from it in the last bit for
 about 0.6 % of inputs). tests/test_unicycle_fast.py holds the kernels to
-the Python ticks; docs/performance.md has the measurements.
+the Python ticks; docs/performance.md has the measurements. The same
+switch and rules gate the perception kernels (``mjcrowd.perception.kernels``:
+the LiDAR's beam cull, detection and the tracker's bookkeeping; kind
+"perception", checked by their own ``self_check``).
 
 The kernels may run when ``enabled()``: numba installed, a CPython whose
 ``math.hypot`` is the algorithm copied in ``mjcrowd.jit_math`` (3.10 and
@@ -90,7 +93,7 @@ def enabled() -> bool:
 
 
 def worth_compiling(kind: str) -> bool:
-    """Whether a world of ``kind`` ("unicycle", "mujoco") should load its
+    """Whether a world of ``kind`` ("unicycle", "mujoco"; "perception": the env's sensing) should load its
     kernels now: ``MJCROWD_JIT=1``, or (auto) ``WARM_STEPS[kind]`` Python-tick
     steps of that kind already run in this process."""
     current = mode()
