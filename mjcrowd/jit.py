@@ -66,7 +66,7 @@ def njit(function):
 # kernels at an episode's start once the process has run this many steps of
 # its kind with the Python ticks (about the break-even): a short run never
 # pays the start-up, a long one loses at most as much again.
-# Perception's kernels (mjcrowd.perception.kernels) save ≈ 1.4 ms a control
+# Perception's kernels (mjcrowd.perception.kernels) save ≈ 1 ms a control
 # step with a LiDAR: about 1 s of start-up after 1,000 such steps.
 WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "perception": 1_000}
 STEPS = {kind: 0 for kind in WARM_STEPS}  # Python-tick steps run in this process, by world kind

@@ -282,9 +282,9 @@ class Sensing:
         self._compilable = False  # decided once
         if not kernels.self_check():
             return
-        self.tracker.use_kernels()
+        self.tracker.use_kernels(kernels)
         if self._lidar is not None:
-            self._lidar.use_kernels()
+            self._lidar.use_kernels(kernels)
         self._kernels = kernels
 
     def started(self, state) -> None:

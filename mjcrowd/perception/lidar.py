@@ -247,12 +247,9 @@ class MujocoLidar:
         self._cast_beams = np.empty(n, dtype=np.int64)
         self._cast_vec = np.empty((n, 3))
 
-    def use_kernels(self, kernels=None) -> None:
-        """Scan with the compiled cull and bookkeeping (``kernels``, by default
+    def use_kernels(self, kernels) -> None:
+        """Scan with the compiled cull and bookkeeping (``kernels``:
         ``mjcrowd.perception.kernels``): the same ranges, hits and geom ids."""
-        if kernels is None:
-            from mjcrowd.perception import kernels
-
         self._kernels = kernels
 
     def hits(self) -> tuple[np.ndarray, np.ndarray]:

@@ -136,13 +136,10 @@ class Tracker:
         self._kernels = None  # mjcrowd.perception.kernels once use_kernels() is called
         self.reset()
 
-    def use_kernels(self, kernels=None) -> None:
-        """Step with the compiled bookkeeping (``kernels``, by default
-        ``mjcrowd.perception.kernels``) around the same numpy products: the
-        same tracks, bit for bit."""
-        if kernels is None:
-            from mjcrowd.perception import kernels
-
+    def use_kernels(self, kernels) -> None:
+        """Step with the compiled bookkeeping (``kernels``:
+        ``mjcrowd.perception.kernels``, passed in, which imports this module)
+        around the same numpy products: the same tracks, bit for bit."""
         self._kernels = kernels
         self._no_rows = np.empty((0, 4)), np.empty((0, 4, 4)), np.empty((0, 2, 2)), np.empty((0, 2))
 
