@@ -9,7 +9,10 @@ then neither reassociate nor contract a multiply and an add into an FMA,
 whatever the CPU has), and CPython's own ``math.hypot`` algorithm
 (``python_hypot``; libm's ``hypot`` differs from it in the last bit for
 about 0.6 % of inputs). tests/test_unicycle_fast.py holds the kernels to
-the Python ticks; docs/performance.md has the measurements.
+the Python ticks; docs/performance.md has the measurements. The same
+switch and rules gate the perception kernels (``mjcrowd.perception.kernels``:
+the LiDAR's beam cull, detection and the tracker's bookkeeping; kind
+"perception", checked by their own ``self_check``).
 
 The kernels may run when ``enabled()``: numba installed, a CPython whose
 ``math.hypot`` is the algorithm copied in ``mjcrowd.jit_math`` (3.10 and
@@ -63,13 +66,15 @@ def njit(function):
 # kernels at an episode's start once the process has run this many steps of
 # its kind with the Python ticks (about the break-even): a short run never
 # pays the start-up, a long one loses at most as much again.
+# Perception's kernels (mjcrowd.perception.kernels) save ≈ 1 ms a control
+# step with a LiDAR: about 1 s of start-up after 1,000 such steps.
 #
 # Two smaller kernels count calls instead of steps (``loaded_after_warm_up``),
 # at the same break-even: the social-force walls' terms
 # (``mjcrowd.humans.wall_kernels``; ≈ 60 µs a call saved at 10 humans and a
 # corridor's 2 walls, called once a kinematic step and at every tick in
 # MuJoCo) and the robot's swept wall check (``mjcrowd.few_capsules``; ≈ 10 µs).
-WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "walls": 15_000, "swept": 100_000}
+WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "perception": 1_000, "walls": 15_000, "swept": 100_000}
 STEPS = {kind: 0 for kind in WARM_STEPS}  # Python-tick steps run in this process, by world kind
 
 
@@ -94,7 +99,7 @@ def enabled() -> bool:
 
 
 def worth_compiling(kind: str) -> bool:
-    """Whether a world of ``kind`` ("unicycle", "mujoco") should load its
+    """Whether a world of ``kind`` ("unicycle", "mujoco"; "perception": the env's sensing) should load its
     kernels now: ``MJCROWD_JIT=1``, or (auto) ``WARM_STEPS[kind]`` Python-tick
     steps of that kind already run in this process."""
     current = mode()

@@ -350,9 +350,18 @@ walls.keep_out(z, z, 0.25, 0.3, walls.force_and_outward(z, 0.3, SocialForceConfi
 wall_terms, keep_out = walls._kernels()
 swept = few_capsules._load_kernel()
 swept(np.ones((1, 8)), 0.0, 0.0, 1.0, 1.0)
+from mjcrowd.env.crowdnav import CrowdNavEnv
+from mjcrowd.perception import kernels as perception_kernels
+from mjcrowd.rungs import RUNGS
+env = CrowdNavEnv(n_humans=5, **RUNGS["real"].env_kwargs())  # every perception kernel: the scan's and the tracker's
+env.reset(seed=1000)
+for _ in range(8):
+    env.step(np.array([0.2, 0.1]))
+assert env._sensing._kernels is not None
+perception = [k for k in vars(perception_kernels).values() if getattr(k, "signatures", None)]
 out = {}
 for kernel in (hypot_many, unicycle_kernels.drive_step, unicycle_kernels.min_gaps, mujoco_kernels.controller_tick,
-               wall_terms, keep_out, swept):
+               wall_terms, keep_out, swept, *perception):
     assert kernel.signatures, kernel
     asm = "".join(kernel.inspect_asm().values())
     ir = "".join(kernel.inspect_llvm().values())
@@ -368,7 +377,7 @@ print(json.dumps(out))
 """
 
 # What the kernels may call besides numba's runtime and the CPython API: scalar libm only.
-_LIBM = {"sin", "cos", "sincos", "atan2", "pow", "fmod", "hypot", "sqrt", "exp"}
+_LIBM = {"sin", "cos", "sincos", "atan2", "asin", "pow", "fmod", "hypot", "sqrt", "exp"}
 
 
 def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path, eager):
@@ -384,11 +393,14 @@ def test_compiled_kernels_hold_no_fma_and_no_vector_maths(tmp_path, eager):
     done = subprocess.run([sys.executable, "-c", _ASM_CHECK], env=env, capture_output=True, text=True,
                           timeout=300, check=True)
     report = json.loads(done.stdout.strip().splitlines()[-1])
-    assert set(report) == {"hypot_many", "drive_step", "min_gaps", "controller_tick", "wall_terms", "keep_out",
-                           "_piece_clearance"}
+    assert set(report) >= {"hypot_many", "drive_step", "min_gaps", "controller_tick", "wall_terms", "keep_out",
+                           "_piece_clearance", "cull_beams", "gather_hits", "place_points", "segment_centres",
+                           "gate_inputs", "select", "finish"}
     for name, found in report.items():
         assert found["fma"] == found["fast_flags"] == found["fmuladd"] == 0 and not found["fastmath"], (name, found)
-        maths = {symbol for symbol in found["symbols"] if not symbol.startswith(("NRT_", "Py", "_Py", "numba_", "_ZN"))}
+        # numba's runtime and its error paths: a shape mismatch's message formats integers (log10 counts digits).
+        maths = {symbol for symbol in found["symbols"]
+                 if not symbol.startswith(("NRT_", "Py", "_Py", "numba_", "_ZN", "__excinfo"))} - {"log10"}
         assert maths <= _LIBM | {"memcpy", "memset"}, (name, maths)
         assert not any("svml" in symbol or symbol.startswith("_ZGV") for symbol in found["symbols"]), name
 
