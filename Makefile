@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
+.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl train-unicycle-h10 finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
@@ -25,6 +25,7 @@ help:
 	@echo "make finetune-mujoco-h10 / finetune-real-h5  fine-tune a shipped SH-SACGNN in MuJoCo at 10 humans / on the real rung at 5 (SEED=0)"
 	@echo "make finetune-kd-mujoco-h10  the kinodynamic variant sh-sacgnn-kd with finetune-mujoco-h10's recipe (SEED=0)"
 	@echo "make finetune-footprint  fine-tune a shipped holonomic checkpoint at the chassis's 0.422 m radius (VARIANT=sacgnn HUMANS=5)"
+	@echo "make train-unicycle-h10  train SH-SACGNN from scratch on the unicycle rung at 10 humans (6,000 RL episodes; SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -175,6 +176,13 @@ finetune-kd-mujoco-h10: install
 	$(PY) -m training.train --variant sh-sacgnn-kd --n-humans 10 --world mujoco --rl-episodes 1200 \
 		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
 		--freeze-encoder --actor-anchor 0.1 --alpha 0.01 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
+
+# SH-SACGNN trained from scratch where the turning is (issue 25, item 1; docs/experiments/from-scratch-unicycle.md):
+# the paper's imitation warm start and SAC on the `unicycle` rung (the tracking layer, the 0.422 m footprint),
+# 10 humans, with 6,000 RL episodes (the paper's 15,000 cut to fit a session); shipped as sh-sacgnn_h10_unicycle.pt.
+train-unicycle-h10: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung unicycle --rl-episodes 6000 --val-interval 500 \
+		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
 
 finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \

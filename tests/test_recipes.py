@@ -34,10 +34,13 @@ def _recipe(target: str, *variables: str):
     # Run M planned 3,000 episodes and was stopped at 2,000, the recipe's budget.
     ("finetune-footprint", ("VARIANT=sh-sacgnn", "HUMANS=10"), "sh-sacgnn_h10_holonomic+footprint", 3000),
     ("finetune-mujoco-h10", (), "sh-sacgnn_h10_mujoco", None),
+    ("train-unicycle-h10", (), "sh-sacgnn_h10_unicycle", None),
     # finetune-real-h5's record predates --values-only, which it wrote as an endless critic warm-up.
 ])
 def test_a_make_recipe_is_its_shipped_runs_config(target, variables, record, planned):
     recorded = json.loads((REPO / "docs" / "runs" / record / "config.json").read_text())
+    # JSON writes the config's tuples (e.g. scenarios) as lists.
+    recorded = {name: tuple(value) if isinstance(value, list) else value for name, value in recorded.items()}
     recipe = dataclasses.asdict(_recipe(target, *variables))
     if planned is not None:
         recipe["rl_episodes"] = planned
