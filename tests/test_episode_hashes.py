@@ -105,6 +105,7 @@ REFERENCE = {
     ('holonomic', 'sh-sacgnn', 10, 'holonomic'): ('running', 25, 'c71a4f912c440061', '066f723e2740aeeb'),
     ('holonomic', 'sh-sacgnn', 10, 'holonomic+footprint'): ('running', 25, 'f9d30b587d8b2825', '67782986a36c8ef3'),
     ('holonomic', 'sh-sacgnn', 10, 'mujoco'): ('running', 25, '4e88b92e05c76aa5', '442aa29d3d03c8e8'),
+    ('holonomic', 'sh-sacgnn', 10, 'unicycle'): ('running', 25, '671d9812a94e8709', 'b27a814fa21e64bf'),
     ('unicycle', 'orca', 5, None): ('running', 25, 'f7edef9f606103bd', '7da52400b62ae7c4'),
     ('unicycle', 'orca', 10, None): ('running', 25, '04b856058a02e21a', 'b82fe24b8ae0a211'),
     ('unicycle', 'h-sacgnn', 5, 'holonomic'): ('running', 25, 'fb6c521f8d5b09cc', 'cfd2b0b37ca97829'),
@@ -124,6 +125,7 @@ REFERENCE = {
     ('unicycle', 'sh-sacgnn', 10, 'holonomic'): ('running', 25, 'f7ac31a8c60fdbc4', '045306a57a9cd44b'),
     ('unicycle', 'sh-sacgnn', 10, 'holonomic+footprint'): ('running', 25, '10dfcde69f6c7a79', '9629aff89d554bee'),
     ('unicycle', 'sh-sacgnn', 10, 'mujoco'): ('running', 25, '62e9f135fcd0c8f8', 'e7b006956614758e'),
+    ('unicycle', 'sh-sacgnn', 10, 'unicycle'): ('running', 25, 'c5ff60357f75b3a7', 'bb907e21522f37b3'),
     ('mujoco', 'orca', 5, None): ('collision', 25, 'a002e8a51c15dc7c', '5104a6ba9d5c3600'),
     ('mujoco', 'orca', 10, None): ('running', 25, '21dc013baeb8e5dd', '38c3f83e8fc1b792'),
     ('mujoco', 'h-sacgnn', 5, 'holonomic'): ('running', 25, '600f79a9516297e4', 'b03ed901479dc026'),
@@ -143,6 +145,7 @@ REFERENCE = {
     ('mujoco', 'sh-sacgnn', 10, 'holonomic'): ('running', 25, 'c7c36bad85e39dea', 'fec51f47c4a8414b'),
     ('mujoco', 'sh-sacgnn', 10, 'holonomic+footprint'): ('running', 25, 'ea04cc4883abe14e', 'f6ff0020e1284790'),
     ('mujoco', 'sh-sacgnn', 10, 'mujoco'): ('running', 25, '7d5deeb9b0c4de5d', 'fab08bc7bb4d14a6'),
+    ('mujoco', 'sh-sacgnn', 10, 'unicycle'): ('running', 25, 'dc92019c9e41cec1', '22c1ba5499aab5a3'),
     ('real', 'orca', 5, None): ('running', 25, '8bd214909620fbb4', '7650f7b6ad2725a5'),
     ('real', 'orca', 10, None): ('running', 25, 'b30b40c5bc6bb8c1', '2a03bf282e7b1548'),
     ('real', 'h-sacgnn', 5, 'holonomic'): ('running', 25, '3b5a1010b71dbab1', '5b22a698b953f79e'),
@@ -162,6 +165,7 @@ REFERENCE = {
     ('real', 'sh-sacgnn', 10, 'holonomic'): ('running', 25, '1906c62b536e14df', 'f1de372007b67f1d'),
     ('real', 'sh-sacgnn', 10, 'holonomic+footprint'): ('running', 25, '5c9e420503cf707b', 'ac0e14297bc7ef8a'),
     ('real', 'sh-sacgnn', 10, 'mujoco'): ('running', 25, '9c4a87d1e3929985', '4ac98bc9becb6373'),
+    ('real', 'sh-sacgnn', 10, 'unicycle'): ('running', 25, 'ae27a36018f46060', 'ba1fbbf5efdcaff4'),
 }
 
 
