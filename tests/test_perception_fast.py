@@ -127,6 +127,24 @@ def test_a_batch_of_scans_detects_as_one_scan_at_a_time(scans, batch):
     assert found > 2 * len(items)
 
 
+
+def _random_batch(rng: np.random.Generator):
+    """A few short random sweeps of one beam count with gaps (NaN), their
+    origins and a random detection config: (n, config, sweeps, origins, and
+    detect_scans's beams, points and scan index over the hits)."""
+    n, count = int(rng.integers(2, 40)), int(rng.integers(1, 6))
+    config = DetectionConfig(jump_distance=float(rng.uniform(0.05, 0.4)), min_points=int(rng.integers(1, 4)))
+    sweeps = []
+    for _ in range(count):
+        points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0) + rng.normal(0.0, 3.0, 2)
+        points[rng.random(n) < rng.random() * 0.6] = np.nan
+        sweeps.append(points)
+    origins = rng.normal(0.0, 1.0, (count, 2))
+    beams = [np.flatnonzero(~np.isnan(p[:, 0])) for p in sweeps]
+    batch = (np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
+             np.repeat(np.arange(count), [len(b) for b in beams]))
+    return n, config, sweeps, origins, batch
+
 def test_a_batch_handles_wraps_and_rings_in_any_scan():
     """Random short sweeps (as test_perception's beam-by-beam loop uses), a few
     per batch, so segments crossing the seam and closed rings turn up in
@@ -136,17 +154,8 @@ def test_a_batch_handles_wraps_and_rings_in_any_scan():
     rng = np.random.default_rng(11)
     wrapped = rings = 0
     for _ in range(300):
-        n, count = int(rng.integers(2, 40)), int(rng.integers(1, 6))
-        config = DetectionConfig(jump_distance=float(rng.uniform(0.05, 0.4)), min_points=int(rng.integers(1, 4)))
-        sweeps = []
-        for _ in range(count):
-            points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0) + rng.normal(0.0, 3.0, 2)
-            points[rng.random(n) < rng.random() * 0.6] = np.nan
-            sweeps.append(points)
-        origins = rng.normal(0.0, 1.0, (count, 2))
-        beams = [np.flatnonzero(~np.isnan(p[:, 0])) for p in sweeps]
-        got = detect_scans(np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
-                           np.repeat(np.arange(count), [len(b) for b in beams]), origins, n, config)
+        n, config, sweeps, origins, batch = _random_batch(rng)
+        got = detect_scans(*batch, origins, n, config)
         for points, origin, new in zip(sweeps, origins, got):
             old = reference.detect(points, origin, config)
             for field in ("centres", "half_widths", "n_points"):
@@ -242,17 +251,8 @@ def test_the_kernels_detect_a_batch_as_the_reference(name):
     tracker, old_tracker = Tracker(), reference.ReferenceTracker(TrackerConfig())
     tracker.use_kernels(kernels)
     for _ in range(200):
-        n, count = int(rng.integers(2, 40)), int(rng.integers(1, 6))
-        config = DetectionConfig(jump_distance=float(rng.uniform(0.05, 0.4)), min_points=int(rng.integers(1, 4)))
-        sweeps = []
-        for _ in range(count):
-            points = np.cumsum(rng.normal(0.0, 0.15, (n, 2)), axis=0) + rng.normal(0.0, 3.0, 2)
-            points[rng.random(n) < rng.random() * 0.6] = np.nan
-            sweeps.append(points)
-        origins = rng.normal(0.0, 1.0, (count, 2))
-        beams = [np.flatnonzero(~np.isnan(p[:, 0])) for p in sweeps]
-        got = detect_scans(np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
-                           np.repeat(np.arange(count), [len(b) for b in beams]), origins, n, config, kernels=kernels)
+        n, config, sweeps, origins, batch = _random_batch(rng)
+        got = detect_scans(*batch, origins, n, config, kernels=kernels)
         for points, origin, new in zip(sweeps, origins, got):
             old = reference.detect(points, origin, config)
             for field in ("centres", "half_widths", "n_points"):
