@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl train-unicycle-h10 finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
+.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl train-unicycle-h10 train-unicycle-h5 finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
@@ -26,6 +26,7 @@ help:
 	@echo "make finetune-kd-mujoco-h10  the kinodynamic variant sh-sacgnn-kd with finetune-mujoco-h10's recipe (SEED=0)"
 	@echo "make finetune-footprint  fine-tune a shipped holonomic checkpoint at the chassis's 0.422 m radius (VARIANT=sacgnn HUMANS=5)"
 	@echo "make train-unicycle-h10  train SH-SACGNN from scratch on the unicycle rung at 10 humans (6,000 RL episodes; SEED=0)"
+	@echo "make train-unicycle-h5   the same at 5 humans (sh-sacgnn_h5_unicycle.pt; SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -182,6 +183,12 @@ finetune-kd-mujoco-h10: install
 # 10 humans, with 6,000 RL episodes (the paper's 15,000 cut to fit a session); shipped as sh-sacgnn_h10_unicycle.pt.
 train-unicycle-h10: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung unicycle --rl-episodes 6000 --val-interval 500 \
+		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
+
+# The same recipe at 5 humans (docs/experiments/from-scratch-unicycle-h5.md); shipped as sh-sacgnn_h5_unicycle.pt,
+# whose run was stopped at 4,321 of the 6,000 episodes (its best.pt is episode 4,000's).
+train-unicycle-h5: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung unicycle --rl-episodes 6000 --val-interval 500 \
 		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
 
 finetune-real-h5: install

@@ -35,6 +35,7 @@ def _recipe(target: str, *variables: str):
     ("finetune-footprint", ("VARIANT=sh-sacgnn", "HUMANS=10"), "sh-sacgnn_h10_holonomic+footprint", 3000),
     ("finetune-mujoco-h10", (), "sh-sacgnn_h10_mujoco", None),
     ("train-unicycle-h10", (), "sh-sacgnn_h10_unicycle", None),
+    ("train-unicycle-h5", (), "sh-sacgnn_h5_unicycle", None),
     # finetune-real-h5's record predates --values-only, which it wrote as an endless critic warm-up.
 ])
 def test_a_make_recipe_is_its_shipped_runs_config(target, variables, record, planned):
