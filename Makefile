@@ -178,17 +178,13 @@ finetune-kd-mujoco-h10: install
 		--init-from training/checkpoints/sh-sacgnn_h10.pt $(VALUE_PRETRAIN) --critic-warmup 2000 \
 		--freeze-encoder --actor-anchor 0.1 --alpha 0.01 --updates-per-step 0.125 --val-interval 200 --val-rule mean $(ARGS)
 
-# SH-SACGNN trained from scratch where the turning is (issue 25, item 1; docs/experiments/from-scratch-unicycle.md):
-# the paper's imitation warm start and SAC on the `unicycle` rung (the tracking layer, the 0.422 m footprint),
-# 10 humans, with 6,000 RL episodes (the paper's 15,000 cut to fit a session); shipped as sh-sacgnn_h10_unicycle.pt.
-train-unicycle-h10: install
-	$(PY) -m training.train --variant sh-sacgnn --n-humans 10 --rung unicycle --rl-episodes 6000 --val-interval 500 \
-		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
-
-# The same recipe at 5 humans (docs/experiments/from-scratch-unicycle-h5.md); shipped as sh-sacgnn_h5_unicycle.pt,
-# whose run was stopped at 4,321 of the 6,000 episodes (its best.pt is episode 4,000's).
-train-unicycle-h5: install
-	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung unicycle --rl-episodes 6000 --val-interval 500 \
+# SH-SACGNN trained from scratch where the turning is (issue 25, item 1): the paper's imitation warm start and SAC
+# on the `unicycle` rung (the tracking layer, the 0.422 m footprint), with 6,000 RL episodes (the paper's 15,000 cut
+# to fit a session), at 10 or 5 humans (the target's number); shipped as sh-sacgnn_h10_unicycle.pt
+# (docs/experiments/from-scratch-unicycle.md) and sh-sacgnn_h5_unicycle.pt, whose run was stopped at 4,321 of the
+# 6,000 episodes, its best.pt being episode 4,000's (docs/experiments/from-scratch-unicycle-h5.md).
+train-unicycle-h10 train-unicycle-h5: train-unicycle-h%: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans $* --rung unicycle --rl-episodes 6000 --val-interval 500 \
 		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
 
 finetune-real-h5: install

@@ -127,7 +127,6 @@ def test_a_batch_of_scans_detects_as_one_scan_at_a_time(scans, batch):
     assert found > 2 * len(items)
 
 
-
 def _random_batch(rng: np.random.Generator):
     """A few short random sweeps of one beam count with gaps (NaN), their
     origins and a random detection config: (n, config, sweeps, origins, and
@@ -144,6 +143,7 @@ def _random_batch(rng: np.random.Generator):
     batch = (np.concatenate(beams), np.concatenate([p[b] for p, b in zip(sweeps, beams)]),
              np.repeat(np.arange(count), [len(b) for b in beams]))
     return n, config, sweeps, origins, batch
+
 
 def test_a_batch_handles_wraps_and_rings_in_any_scan():
     """Random short sweeps (as test_perception's beam-by-beam loop uses), a few
