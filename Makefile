@@ -8,7 +8,7 @@ WORKERS ?= 2
 # Extra flags for every run of make eval, e.g. EVAL_ARGS="--numerics fast".
 EVAL_ARGS ?=
 
-.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl train-unicycle-h10 train-unicycle-h5 finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
+.PHONY: help install test eval eval-all ladder bench train train-sarl train-rgl train-unicycle-h10 train-unicycle-h5 train-perception-h10 train-perception-h5 finetune finetune-mujoco-h10 finetune-kd-mujoco-h10 finetune-real-h5 finetune-footprint \
 	video clean
 
 help:
@@ -27,6 +27,7 @@ help:
 	@echo "make finetune-footprint  fine-tune a shipped holonomic checkpoint at the chassis's 0.422 m radius (VARIANT=sacgnn HUMANS=5)"
 	@echo "make train-unicycle-h10  train SH-SACGNN from scratch on the unicycle rung at 10 humans (6,000 RL episodes; SEED=0)"
 	@echo "make train-unicycle-h5   the same at 5 humans (sh-sacgnn_h5_unicycle.pt; SEED=0)"
+	@echo "make train-perception-h10  run Y's recipe with real's delays and perception on the unicycle world (run Z; -h5 too; SEED=0)"
 	@echo "make train-sarl / train-rgl  CrowdNav's SARL / RGL, HUMANS=5 (or 10), reduced budget (VALUE_BUDGET)"
 
 $(BIN)/activate:
@@ -186,6 +187,11 @@ finetune-kd-mujoco-h10: install
 train-unicycle-h10 train-unicycle-h5: train-unicycle-h%: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans $* --rung unicycle --rl-episodes 6000 --val-interval 500 \
 		--keep-validated --threads 1 --seed $(SEED) $(ARGS)
+
+# Run Y's recipe with real's delays and perception on the unicycle world (run Z).
+train-perception-h10 train-perception-h5: train-perception-h%: install
+	$(PY) -m training.train --variant sh-sacgnn --n-humans $* --rung unicycle+delay+perception --rl-episodes 6000 \
+		--val-interval 500 --keep-validated --threads 1 --seed $(SEED) $(ARGS)
 
 finetune-real-h5: install
 	$(PY) -m training.train --variant sh-sacgnn --n-humans 5 --rung real --rl-episodes 450 \

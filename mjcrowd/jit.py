@@ -12,7 +12,10 @@ about 0.6 % of inputs). tests/test_unicycle_fast.py holds the kernels to
 the Python ticks; docs/performance.md has the measurements. The same
 switch and rules gate the perception kernels (``mjcrowd.perception.kernels``:
 the LiDAR's beam cull, detection and the tracker's bookkeeping; kind
-"perception", checked by their own ``self_check``).
+"perception", checked by their own ``self_check``), and the protocol step's
+two (the holonomic world's motion, ``mjcrowd.worlds.holonomic_kernels``, and
+the env's human-overlap count, ``mjcrowd.env.overlap_kernel``; kinds
+"holonomic" and "overlaps", each checked against its numpy twin when it loads).
 
 The kernels may run when ``enabled()``: numba installed, a CPython whose
 ``math.hypot`` is the algorithm copied in ``mjcrowd.jit_math`` (3.10 and
@@ -74,7 +77,12 @@ def njit(function):
 # (``mjcrowd.humans.wall_kernels``; ≈ 60 µs a call saved at 10 humans and a
 # corridor's 2 walls, called once a kinematic step and at every tick in
 # MuJoCo) and the robot's swept wall check (``mjcrowd.few_capsules``; ≈ 10 µs).
-WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "perception": 1_000, "walls": 15_000, "swept": 100_000}
+#
+# The protocol step's two kernels count calls too: the holonomic world's
+# motion (``mjcrowd.worlds.holonomic_kernels``; ≈ 13 µs a step saved) and
+# the env's human-overlap count (≈ 3 µs a step, every world).
+WARM_STEPS = {"unicycle": 12_000, "mujoco": 3_000, "perception": 1_000, "walls": 15_000, "swept": 100_000,
+              "holonomic": 75_000, "overlaps": 300_000}
 STEPS = {kind: 0 for kind in WARM_STEPS}  # Python-tick steps run in this process, by world kind
 
 
@@ -123,3 +131,8 @@ def loaded_after_warm_up(kind: str, load):
         return None
     _LOADED[kind] = load()
     return _LOADED[kind]
+
+
+def is_loaded(kind: str) -> bool:
+    """Whether ``loaded_after_warm_up(kind, ...)`` has loaded a kernel that runs."""
+    return _LOADED.get(kind) is not None

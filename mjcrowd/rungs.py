@@ -146,11 +146,19 @@ def _ladder() -> tuple[Rung, ...]:
 
 
 LADDER = _ladder()
-# Where a shipped checkpoint can have been trained: a world (training's --world)
-# or a rung (training's --rung); ``--trained-world`` picks among them.
-TRAINED_ON = tuple(dict.fromkeys((*WORLDS, *(rung.name for rung in LADDER))))
 # Every preset by name, in ladder order; "+perception" is another name of "real".
 RUNGS: dict[str, Rung] = {rung.name: rung for rung in LADDER}
+# Rungs off the ladder to train on: ``real``'s delays and perception on the
+# unicycle world, whose step costs about a tenth of a MuJoCo one, so a policy
+# can learn from tracked humans from scratch within a session.
+TRAINING_RUNGS = {
+    "unicycle+delay+perception": RUNGS["unicycle"].with_factors(
+        name="unicycle+delay+perception", **_factor_fields("delay"), **_factor_fields("perception"),
+        adds="real's delays and perception (LiDAR, tracker, pose error) on the unicycle world"),
+}
+# Where a shipped checkpoint can have been trained: a world (training's --world)
+# or a rung (training's --rung); ``--trained-world`` picks among them.
+TRAINED_ON = tuple(dict.fromkeys((*WORLDS, *RUNGS, *TRAINING_RUNGS)))
 ALIASES = {"+perception": "real"}
 # The base of single factors: today's MuJoCo world, every factor off.
 BARE_MUJOCO = Rung("bare-mujoco", world="mujoco", adds="today's MuJoCo world, every factor off (the 0.3 m disc)")
@@ -197,11 +205,11 @@ def factor_rungs(factors) -> tuple[Rung, ...]:
 
 
 def rung_names() -> list[str]:
-    return [*RUNGS, *ALIASES, BARE_MUJOCO.name, *FACTOR_RUNGS, *DIAGNOSTIC_RUNGS]
+    return [*RUNGS, *ALIASES, BARE_MUJOCO.name, *FACTOR_RUNGS, *DIAGNOSTIC_RUNGS, *TRAINING_RUNGS]
 
 
 def get_rung(name: str) -> Rung:
-    """A preset by name: a ladder rung, ``bare-mujoco``, ``mujoco+<factor>`` or a diagnostic rung."""
+    """A preset by name: a ladder rung, ``bare-mujoco``, ``mujoco+<factor>``, a diagnostic or a training rung."""
     name = ALIASES.get(name, name)
     if name in RUNGS:
         return RUNGS[name]
@@ -211,6 +219,8 @@ def get_rung(name: str) -> Rung:
         return FACTOR_RUNGS[name]
     if name in DIAGNOSTIC_RUNGS:
         return DIAGNOSTIC_RUNGS[name]
+    if name in TRAINING_RUNGS:
+        return TRAINING_RUNGS[name]
     raise ValueError(f"unknown rung {name!r}; choose one of {', '.join(rung_names())}")
 
 
@@ -220,5 +230,5 @@ def for_policy(rung: Rung, footprint: bool) -> Rung:
     return rung if footprint or not rung.footprint else rung.with_factors(footprint=False)
 
 
-__all__ = ["ALIASES", "BARE_MUJOCO", "DIAGNOSTIC_RUNGS", "FACTORS", "FACTOR_RUNGS", "LADDER", "RUNGS", "Rung", "factor_rung",
-           "factor_rungs", "for_policy", "get_rung", "parse_factors", "rung_names"]
+__all__ = ["ALIASES", "BARE_MUJOCO", "DIAGNOSTIC_RUNGS", "FACTORS", "FACTOR_RUNGS", "LADDER", "RUNGS", "Rung", "TRAINED_ON",
+           "TRAINING_RUNGS", "factor_rung", "factor_rungs", "for_policy", "get_rung", "parse_factors", "rung_names"]

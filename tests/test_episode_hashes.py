@@ -173,13 +173,13 @@ REFERENCE = {
 }
 
 
-# The worlds with a tracking layer play with their Python ticks and with the
-# compiled ones (mjcrowd.jit; MJCROWD_JIT=0 and =1): the same fingerprints.
+# Every world plays with its Python ticks and with the compiled ones
+# (mjcrowd.jit; MJCROWD_JIT=0 and =1; the holonomic world's motion and the
+# overlap count): the same fingerprints.
 TICKS = {"python": "0", "compiled": "1"}
 
 
-@pytest.mark.parametrize("world, ticks", [(world, ticks) for world in WORLDS
-                                          for ticks in (["python"] if world == "holonomic" else TICKS)])
+@pytest.mark.parametrize("world, ticks", [(world, ticks) for world in WORLDS for ticks in TICKS])
 def test_todays_episodes_play_bit_for_bit(world, ticks, monkeypatch):
     from mjcrowd import jit
 
@@ -195,6 +195,8 @@ def test_todays_episodes_play_bit_for_bit(world, ticks, monkeypatch):
         for (_, name, humans, trained), expected in cases.items():
             got = fingerprint(envs[humans], _policy(name, humans, trained))
             assert got == expected, (world, name, humans, trained)
+        if ticks == "compiled":
+            assert jit.is_loaded("overlaps") and (world != "holonomic" or jit.is_loaded("holonomic"))
     finally:
         for env in envs.values():
             env.close()

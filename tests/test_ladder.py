@@ -39,6 +39,18 @@ def test_presets_are_cumulative_one_difference_each():
     assert rungs.get_rung("+perception") is rungs.RUNGS["real"]
 
 
+def test_the_training_rung_is_reals_delays_and_perception_on_the_unicycle_world():
+    rung = rungs.get_rung("unicycle+delay+perception")
+    assert rungs.RUNGS["unicycle"].differences(rung) == ["delay", "perception"]
+    assert rungs.RUNGS["real"].differences(rung) == ["world", "randomised"]
+    real = rungs.RUNGS["real"]
+    assert (rung.perception, rung.actuation_delay, rung.observation_delay) == (
+        real.perception, real.actuation_delay, real.observation_delay)
+    EnvConfig(**rung.env_kwargs())
+    # Not a ladder rung, but a checkpoint trained on it can be asked for by it.
+    assert rung not in rungs.LADDER and rung.name in rungs.TRAINED_ON and rung.name in rungs.rung_names()
+
+
 def test_real_true_pose_is_real_with_an_exact_pose_and_nothing_else():
     import numpy as np
 

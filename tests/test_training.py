@@ -19,6 +19,7 @@ from mjcrowd.policies.checkpoint import CheckpointError, load_checkpoint, load_m
 from mjcrowd.policies.features import network_inputs, stack_observations
 from mjcrowd.policies.networks import NetworkConfig
 from mjcrowd.policies.sacgnn import SacgnnPolicy
+from mjcrowd import rungs
 from training.sac.config import RESUMABLE, TrainConfig, parse_args
 from training.sac.imitation import collect_demonstrations, pretrain
 from training.common.logs import CsvLog
@@ -542,11 +543,14 @@ def test_no_footprint_trains_a_rung_at_the_benchmark_radius(tmp_path):
         TrainConfig(out=str(tmp_path / "x"), world="mujoco", footprint=False)
 
 
-def test_training_on_a_perception_rung_keeps_the_masks(tmp_path):
-    """On the `real` rung the humans come through LiDAR: slots of unseen humans
-    are masked, and the replay buffer, its file and the SAC update carry the masks."""
-    config = TrainConfig(out=str(tmp_path / "run"), rung="real", **{**TINY, "n_humans": 8, "il_episodes": 2,
-                                                                    "rl_episodes": 4, "val_interval": 4})
+@pytest.mark.parametrize("rung", ["real", "unicycle+delay+perception"])
+def test_training_on_a_perception_rung_keeps_the_masks(tmp_path, rung):
+    """On the `real` rung (and on its delays and perception over the unicycle
+    world) the humans come through LiDAR: slots of unseen humans are masked,
+    and the replay buffer, its file and the SAC update carry the masks."""
+    config = TrainConfig(out=str(tmp_path / "run"), rung=rung, **{**TINY, "n_humans": 8, "il_episodes": 2,
+                                                                  "rl_episodes": 4, "val_interval": 4})
+    assert config.env_rung == rungs.get_rung(rung)
     trainer = Trainer(config)
     trainer.run()
     replay = trainer.replay

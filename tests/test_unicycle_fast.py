@@ -449,12 +449,14 @@ def test_compiled_ticks_without_a_writable_cache(tmp_path, eager):
     assert len(json.loads(done.stdout.strip().splitlines()[-1])) == 5
 
 
-def test_numba_loads_only_with_a_world_that_ticks(eager):
-    """The holonomic world, the env and the CLI never import numba (≈ 1 s
-    to import and initialise in a process), even with MJCROWD_JIT=1: only a
-    unicycle or MuJoCo world does."""
+@pytest.mark.parametrize("mode, imported", [("auto", "False"), ("1", "True")])
+def test_numba_loads_in_the_holonomic_world_only_when_asked(mode, imported):
+    """The holonomic world, the env and the CLI do not import numba (≈ 1 s
+    to import and initialise in a process) by default: its protocol kernels
+    wait for jit.WARM_STEPS steps; with MJCROWD_JIT=1 they load at once."""
     script = ("import sys; import mjcrowd, mjcrowd.cli, mjcrowd.env; from mjcrowd.env import CrowdNavEnv; "
               "env = CrowdNavEnv(n_humans=2, world='holonomic'); env.reset(seed=1); "
               "env.step(env.action_space.sample()); print('numba' in sys.modules)")
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, check=True)
-    assert done.stdout.split()[-1] == "False"
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, check=True,
+                          env={**os.environ, jit.ENV_VAR: mode})
+    assert done.stdout.split()[-1] == imported

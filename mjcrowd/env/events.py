@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from mjcrowd import jit
 from mjcrowd.config import DISCOMFORT_DIST
 from mjcrowd.geometry import closest_approach, distance
 from mjcrowd.worlds.base import StepReport, WorldState
@@ -88,21 +89,44 @@ def is_discomfort(events: StepEvents) -> bool:
     return not events.terminated and events.gap < DISCOMFORT_DIST
 
 
+def _numpy_overlaps(positions, first, second, reach) -> int:
+    d = positions[first] - positions[second]
+    return int(np.count_nonzero(np.hypot(d[:, 0], d[:, 1]) < reach))
+
+
+def _load_overlaps():
+    """The compiled count, or None where it does not count as numpy does on a fixed crowd."""
+    from mjcrowd.env.overlap_kernel import count_overlaps
+
+    positions = np.random.default_rng(0).uniform(-1.0, 1.0, size=(12, 2))
+    first, second = np.triu_indices(12, k=1)
+    reach = np.full(len(first), 0.6)
+    return count_overlaps if count_overlaps(positions, first, second, reach) == _numpy_overlaps(
+        positions, first, second, reach) else None
+
+
 class HumanOverlapCounter:
-    """Human pairs whose discs overlap (counted only, as CrowdNav does)."""
+    """Human pairs whose discs overlap (counted only, as CrowdNav does);
+    compiled from the episode after the process has counted
+    ``mjcrowd.jit.WARM_STEPS["overlaps"]`` times."""
 
     def __init__(self, n_humans: int) -> None:
         self._i, self._j = np.triu_indices(n_humans, k=1)
-        self._radii = self._reach = None
+        self.reset()
 
     def reset(self) -> None:
-        """A new episode: the radii are read again (a world may change them in place between episodes)."""
+        """A new episode: the radii are read again (a world may change them in place between episodes),
+        and the compiled count is taken once warm."""
         self._radii = self._reach = None
+        self._compiled = jit.loaded_after_warm_up("overlaps", _load_overlaps)
 
     def __call__(self, state: WorldState) -> int:
         i, j = self._i, self._j
         radii = state.human_radii
         if radii is not self._radii:  # one radii array per episode in every world: each pair's reach once
             self._radii, self._reach = radii, radii[i] + radii[j]
-        d = state.human_positions[i] - state.human_positions[j]
-        return int(np.count_nonzero(np.hypot(d[:, 0], d[:, 1]) < self._reach))
+        count = self._compiled
+        if count is None:
+            count = _numpy_overlaps
+            jit.STEPS["overlaps"] += 1
+        return int(count(state.human_positions, i, j, self._reach))

@@ -4,6 +4,12 @@ Robot velocity V = ΔP / Δt; humans move with their commanded velocity. The
 robot–human check is continuous over the step, as CrowdNav's; so is the
 robot–obstacle check (the disc swept along the step's straight motion
 against the scenario's capsules, ``ObstacleMap.swept_clearance``).
+
+The step's arithmetic runs compiled (``holonomic_kernels.motion``, numba
+through ``mjcrowd.jit``) once the process has run
+``mjcrowd.jit.WARM_STEPS["holonomic"]`` steps (at once with
+``MJCROWD_JIT=1``), from the next episode on: the same doubles as the
+numpy code below.
 """
 
 from __future__ import annotations
@@ -12,10 +18,35 @@ import math
 
 import numpy as np
 
+from mjcrowd import jit
 from mjcrowd.scenarios import Scenario
 from mjcrowd.geometry import closest_approach
 from mjcrowd.worlds.base import StepReport, World, WorldState
 from mjcrowd.worlds.shape_gap import holonomic_step_gaps, robot_shape
+
+
+def numpy_motion(robot_position, next_point, human_positions, human_velocities, human_radii, robot_radius, dt):
+    """``holonomic_kernels.motion`` in numpy: (robot velocity, new human positions, gaps)."""
+    robot_velocity = (next_point - robot_position) / dt
+    new_positions = human_positions + human_velocities * dt
+    gaps = closest_approach(human_positions - robot_position, new_positions - next_point)
+    gaps -= robot_radius
+    gaps -= human_radii
+    return robot_velocity, new_positions, gaps
+
+
+def _load_motion():
+    """The compiled ``motion``, or None where it does not give numpy's doubles
+    on a few fixed cases (a numba or libm that rounds otherwise)."""
+    from mjcrowd.worlds import holonomic_kernels
+
+    rng = np.random.default_rng(0)
+    for n in (1, 5, 10):
+        case = (rng.normal(size=2), rng.normal(size=2), rng.normal(size=(n, 2)) * 3.0, rng.normal(size=(n, 2)),
+                np.full(n, 0.3), 0.422, 0.25)
+        if not all(np.array_equal(a, b) for a, b in zip(holonomic_kernels.motion(*case), numpy_motion(*case))):
+            return None
+    return holonomic_kernels.motion
 
 
 class HolonomicWorld(World):
@@ -32,6 +63,8 @@ class HolonomicWorld(World):
         self._obstacles = scenario.obstacle_map
         self._has_obstacles = len(scenario.obstacle_map) > 0
         self._human_radii = np.full(n, self._human_radius)
+        # Decided per episode: the compiled motion once warm (a call per step would cost what it saves).
+        self._motion = jit.loaded_after_warm_up("holonomic", _load_motion)
         self._state = WorldState(
             time=0.0,
             robot_position=scenario.robot_start.copy(),
@@ -51,11 +84,12 @@ class HolonomicWorld(World):
         dt = self.dt
         next_point = np.asarray(next_point, dtype=float)
         human_velocities = np.asarray(human_velocities, dtype=float)
-        robot_velocity = (next_point - s.robot_position) / dt
-        human_positions = s.human_positions + human_velocities * dt
-        centre = closest_approach(
-            s.human_positions - s.robot_position, human_positions - next_point
-        )
+        motion = self._motion
+        if motion is None:
+            motion = numpy_motion
+            jit.STEPS["holonomic"] += 1
+        robot_velocity, human_positions, gaps = motion(s.robot_position, next_point, s.human_positions,
+                                                       human_velocities, s.human_radii, s.robot_radius, dt)
         vx, vy = robot_velocity.tolist()
         heading = math.atan2(vy, vx) if (vx or vy) else s.robot_heading
         self._state = WorldState(
@@ -74,9 +108,7 @@ class HolonomicWorld(World):
             return StepReport(min_gap=holonomic_step_gaps(
                 self._shape, s.robot_position, next_point, heading, s.human_positions,
                 human_positions, s.human_radii), obstacle_gap=obstacle_gap)
-        centre -= s.robot_radius
-        centre -= s.human_radii
-        return StepReport(min_gap=centre, obstacle_gap=obstacle_gap)
+        return StepReport(min_gap=gaps, obstacle_gap=obstacle_gap)
 
     @property
     def state(self) -> WorldState:

@@ -14,7 +14,7 @@ import tyro
 
 from mjcrowd.config import SCENARIOS, SPLIT_SIZE, WORLDS
 from mjcrowd.policies.networks import VARIANTS, NetworkConfig
-from mjcrowd.rungs import RUNGS, Rung, for_policy
+from mjcrowd.rungs import RUNGS, TRAINING_RUNGS, Rung, for_policy, get_rung
 from mjcrowd.validation import at_least, choice, non_negative, positive, require
 from training.common.run_dir import default_run_dir
 
@@ -52,7 +52,8 @@ class TrainConfig:
     """World to train and validate in: holonomic (the paper's) or mujoco (physics-aware fine-tuning)."""
     rung: str = ""
     """A ladder rung to train and validate on (``mjcrowd.rungs.RUNGS``: holonomic+footprint, mujoco, +delay,
-    +randomised, real, ...): its world and factors. Empty: ``world`` with every factor off. Randomised physics
+    +randomised, real, ...) or a training rung (``TRAINING_RUNGS``: unicycle+delay+perception): its world and
+    factors. Empty: ``world`` with every factor off. Randomised physics
     is drawn from each training case's own seed, so the test cases' draws are never seen."""
     scenarios: tuple[str, ...] = ()
     """Scenario families to train and validate on (``mjcrowd.config.SCENARIOS``: corridor, doorway, intersection,
@@ -144,8 +145,8 @@ class TrainConfig:
         choice("variant", self.variant, VARIANTS)
         choice("world", self.world, WORLDS)
         if self.rung:
-            choice("rung", self.rung, tuple(RUNGS))
-            rung_world = RUNGS[self.rung].world
+            choice("rung", self.rung, (*RUNGS, *TRAINING_RUNGS))
+            rung_world = get_rung(self.rung).world
             require(self.world in ("holonomic", rung_world),
                     f"world {self.world!r} contradicts rung {self.rung!r} (a {rung_world} rung); pass one of them")
             object.__setattr__(self, "world", rung_world)
@@ -195,7 +196,7 @@ class TrainConfig:
     def env_rung(self) -> Rung:
         """The rung trained on: ``rung`` (without its footprint under ``--no-footprint``), or ``world`` with
         every factor off."""
-        return for_policy(RUNGS[self.rung], self.footprint) if self.rung else Rung(self.world, world=self.world)
+        return for_policy(get_rung(self.rung), self.footprint) if self.rung else Rung(self.world, world=self.world)
 
 
 def parse_args(argv: list[str] | None = None) -> TrainConfig:
