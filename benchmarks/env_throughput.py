@@ -11,6 +11,11 @@ medians: a comparison anyone can rerun on their own machine, e.g.
 buffers. (The CrowdNav figures once hard-coded here did not reproduce on
 another machine, so they are gone.)
 
+``MJCROWD_JIT=1`` unless set otherwise: the steady state of a long run, with
+the protocol step's compiled kernels (``mjcrowd.jit``; a run of a few
+seconds never reaches their ``WARM_STEPS``); ``MJCROWD_JIT=0`` measures the
+numpy step.
+
     python benchmarks/env_throughput.py [--seconds 5]
     python benchmarks/env_throughput.py --against e0ff9c8 --rounds 3 --seconds 3 [--clock cpu]
 """
@@ -127,8 +132,10 @@ def main() -> None:
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="wall",
                         help="time with the wall clock or this process's CPU time (steadier on a loaded machine)")
     args = parser.parse_args()
+    os.environ.setdefault("MJCROWD_JIT", "1")  # read by this process and by the measured ones
     print(f"machine: {platform.machine()} ({cpu_name()}, {os.cpu_count()} cores), "
-          f"python {platform.python_version()}, single process, {time.strftime('%Y-%m-%d')}")
+          f"python {platform.python_version()}, single process, {time.strftime('%Y-%m-%d')}, "
+          f"MJCROWD_JIT={os.environ['MJCROWD_JIT']}")
     if args.against:
         compare(args.against, args.rounds, args.seconds, args.clock)
         return
