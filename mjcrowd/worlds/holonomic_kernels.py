@@ -3,19 +3,18 @@
 ``motion`` is ``HolonomicWorld.step``'s arithmetic in one call: the robot's
 velocity ΔP/Δt, the humans' new positions, and each human's smallest gap
 over the step (``geometry.closest_approach`` of the relative motion, minus
-the robot's radius, then minus the human's, in that order). The same
-operations in the same order as the numpy code, no fastmath, and the C
-library's ``hypot``, which is what ``np.hypot`` calls: the same doubles
-bit for bit (tests/test_holonomic_kernel.py). The numpy version's ~15
+the robot's radius, then minus the human's, in that order; the distance
+is ``geometry_kernels.segment_distance``). The same operations in the same
+order as the numpy code, no fastmath: the same doubles bit for bit
+(tests/test_holonomic_kernel.py). The numpy version's ~15
 calls on arrays of a handful of elements are its cost; this is one.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from mjcrowd.geometry_kernels import segment_distance
 from mjcrowd.jit import njit
 
 
@@ -35,14 +34,6 @@ def motion(robot_position, next_point, human_positions, human_velocities, human_
         x = hx + human_velocities[i, 0] * dt
         y = hy + human_velocities[i, 1] * dt
         positions[i, 0], positions[i, 1] = x, y
-        start_x, start_y = hx - px, hy - py
-        dx, dy = (x - qx) - start_x, (y - qy) - start_y
-        length_sq = dx * dx + dy * dy
-        u = -(start_x * dx + start_y * dy)
-        # np.maximum and np.minimum: a NaN goes through.
-        u = u / (1e-300 if length_sq < 1e-300 else length_sq)
-        u = 0.0 if u < 0.0 else u
-        u = 1.0 if u > 1.0 else u
-        centre = math.hypot(u * dx + start_x, u * dy + start_y)  # np.hypot: libm's hypot
+        centre = segment_distance(hx - px, hy - py, x - qx, y - qy)
         gaps[i] = (centre - robot_radius) - human_radii[i]
     return robot_velocity, positions, gaps

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from mjcrowd.geometry_kernels import segment_distance
 from mjcrowd.jit import njit
 from mjcrowd.jit_math import python_hypot
 from mjcrowd.robots.scout_mini.tracking_kernels import TRACKER_CONSTANTS, TRACKER_STATE, point_command
@@ -128,14 +129,7 @@ def min_gaps(trace, positions, step, fractions, reach):
         for k in range(1, ticks + 1):
             end_x = (px + fractions[k] * sx) - trace[k, 0]
             end_y = (py + fractions[k] * sy) - trace[k, 1]
-            dx, dy = end_x - start_x, end_y - start_y
-            length_sq = dx * dx + dy * dy
-            u = -(start_x * dx + start_y * dy)
-            # np.maximum and np.minimum: a NaN goes through.
-            u = u / (1e-300 if length_sq < 1e-300 else length_sq)
-            u = 0.0 if u < 0.0 else u
-            u = 1.0 if u > 1.0 else u
-            centre = math.hypot(u * dx + start_x, u * dy + start_y)  # np.hypot: libm's hypot
+            centre = segment_distance(start_x, start_y, end_x, end_y)
             if centre < smallest or centre != centre:  # a NaN, once there, stays
                 smallest = centre
             start_x, start_y = end_x, end_y
