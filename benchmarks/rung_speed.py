@@ -5,6 +5,7 @@
     python benchmarks/rung_speed.py [--humans 5 10] [--rounds 3] [--steps 120]
     python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic
     python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic --against REV --clock cpu
+    python benchmarks/rung_speed.py --rungs mujoco real --scenario corridor --crowd social-force
 
 The ORCA robot drives; each round plays the same cases on every rung. Targets:
 ``real`` at most 1.5x ``mujoco`` at 10 humans (issue 10); ``unicycle`` at
@@ -72,12 +73,14 @@ def seconds_per_step(env, steps: int, first_seed: int, clock=time.perf_counter) 
     return spent / steps
 
 
-def measure(rungs: list[str], humans: int, rounds: int, steps: int, clock: str = "wall") -> dict[str, list[float]]:
-    """Seconds per env.step of each rung, one value per interleaved round."""
+def measure(rungs: list[str], humans: int, rounds: int, steps: int, clock: str = "wall",
+            scene: dict | None = None) -> dict[str, list[float]]:
+    """Seconds per env.step of each rung, one value per interleaved round;
+    ``scene``: EnvConfig fields for every rung (``scenario``, ``crowd``)."""
     from mjcrowd.env import CrowdNavEnv
     from mjcrowd.rungs import RUNGS
 
-    envs = {name: CrowdNavEnv(n_humans=humans, **RUNGS[name].env_kwargs()) for name in rungs}
+    envs = {name: CrowdNavEnv(n_humans=humans, **(scene or {}), **RUNGS[name].env_kwargs()) for name in rungs}
     for env in envs.values():  # warm up: first resets, imports and caches are not a step's cost
         seconds_per_step(env, 20, 900)
     timer = CLOCKS[clock]
@@ -91,11 +94,12 @@ def measure(rungs: list[str], humans: int, rounds: int, steps: int, clock: str =
 
 
 def _measure_in(code_root: Path, rungs: list[str], humans: int, rounds: int, steps: int,
-                clock: str) -> dict[str, list[float]]:
-    """``measure`` in a fresh process whose ``mjcrowd`` is the one under ``code_root``."""
+                clock: str, scene: dict | None = None) -> dict[str, list[float]]:
+    """``measure`` in a fresh process whose ``mjcrowd`` is the one under ``code_root``
+    (this checkout's measure(), so a commit from before ``scene`` takes it too)."""
     script = (f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); "
               f"from rung_speed import measure; "
-              f"print(json.dumps(measure({rungs!r}, {humans}, {rounds}, {steps}, {clock!r})))")
+              f"print(json.dumps(measure({rungs!r}, {humans}, {rounds}, {steps}, {clock!r}, {scene!r})))")
     env = {**os.environ, "PYTHONPATH": str(code_root)}
     done = subprocess.run([sys.executable, "-c", script], cwd=code_root, env=env, capture_output=True, text=True,
                           check=True)
@@ -117,7 +121,8 @@ def print_table(humans: int, rounds: int, times: dict[str, list[float]], base: s
         print(line)
 
 
-def compare(rev: str, rungs: list[str], humans_list: list[int], rounds: int, steps: int, clock: str) -> None:
+def compare(rev: str, rungs: list[str], humans_list: list[int], rounds: int, steps: int, clock: str,
+            scene: dict | None = None) -> None:
     """This checkout against commit ``rev``: per round one process each, alternating."""
     with tempfile.TemporaryDirectory() as tmp:
         other = Path(tmp) / "other"
@@ -132,7 +137,8 @@ def compare(rev: str, rungs: list[str], humans_list: list[int], rounds: int, ste
                 there: dict[str, list[float]] = {name: [] for name in rungs}
                 for _ in range(rounds):
                     for times, root in ((here, REPO), (there, other)):
-                        for name, values in _measure_in(root, rungs, humans, INNER_ROUNDS, steps, clock).items():
+                        measured = _measure_in(root, rungs, humans, INNER_ROUNDS, steps, clock, scene)
+                        for name, values in measured.items():
                             times[name].append(statistics.median(values))
                 print(f"\n{humans} humans: median ms per env.step")
                 print(f"{'rung':<22}{'here':>10}{rev:>12}{'here / ' + rev:>18}")
@@ -167,6 +173,9 @@ def main(argv=None) -> int:
     parser.add_argument("--clock", choices=list(CLOCKS), default="wall",
                         help="wall: time.perf_counter; cpu: the process's CPU time (time.process_time), "
                              "which a machine shared with other jobs disturbs less")
+    parser.add_argument("--scenario", default=None,
+                        help="a scenario family or file for every rung (default: the env's, circle_crossing)")
+    parser.add_argument("--crowd", default=None, help="the humans' model for every rung (default: the env's, orca)")
     parser.add_argument("--against", default=None, metavar="REV",
                         help="also measure commit REV through a git worktree, a process per round each, alternating")
     args = parser.parse_args(argv)
@@ -176,14 +185,17 @@ def main(argv=None) -> int:
     base = args.base or ("mujoco" if "mujoco" in args.rungs else args.rungs[0])
     if base not in args.rungs:
         parser.error(f"--base {base} is not one of --rungs")
+    scene = {key: value for key, value in (("scenario", args.scenario), ("crowd", args.crowd)) if value is not None}
     print(f"machine: {platform.machine()}, python {platform.python_version()}, ORCA robot, "
-          f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, MJCROWD_JIT={os.environ['MJCROWD_JIT']}")
+          f"{time.strftime('%Y-%m-%d')}, {args.clock} clock, MJCROWD_JIT={os.environ['MJCROWD_JIT']}"
+          + "".join(f", {key} {value}" for key, value in scene.items()))
     if args.against:
-        compare(args.against, args.rungs, args.humans, args.rounds, args.steps, args.clock)
+        compare(args.against, args.rungs, args.humans, args.rounds, args.steps, args.clock, scene)
         return 0
     print("one process, the rungs interleaved")
     for humans in args.humans:
-        print_table(humans, args.rounds, measure(args.rungs, humans, args.rounds, args.steps, args.clock), base)
+        print_table(humans, args.rounds, measure(args.rungs, humans, args.rounds, args.steps, args.clock, scene),
+                    base)
     return 0
 
 

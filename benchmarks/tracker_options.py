@@ -3,7 +3,8 @@ default tracker on the same cases (docs/experiments/tracker-turn-in-place.md).
 
 Registers a ``tip-<deg>`` tracker option per threshold in this process only
 (``TRACKER_OPTIONS``), then evaluates each with mjcrowd's own request builder
-and ``evaluate`` (mean action, one worker), resuming any run already in OUT.
+and ``evaluate`` (one worker; the mean action unless ``--rule`` names
+another), resuming any run already in OUT.
 Degree 0 is the default tracker, the baseline of the paired changes. Screen on
 seeds outside the validation and test splits, as here, so that picking the
 best threshold does not pick on the test cases:
@@ -30,6 +31,8 @@ def main() -> None:
     parser.add_argument("--seed-start", type=int, default=5000)
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--degrees", type=int, nargs="+", default=[0, 15, 30, 45, 60])
+    parser.add_argument("--rule", default="mean",
+                        help="the decision rule (the checkpoint's deploy rule for a selection-trained policy)")
     args = parser.parse_args()
     names = []
     for degrees in args.degrees:
@@ -47,7 +50,7 @@ def main() -> None:
     for name in names:
         request = build_request({"policy": "sh-sacgnn", "checkpoint": args.checkpoint, "humans": args.humans,
                                  "rung": args.rung, "cases": args.cases, "seed_start": args.seed_start,
-                                 "rule": "mean", "tracker": name})
+                                 "rule": args.rule, "tracker": name})
         where = Path(args.out) / f"{Path(args.checkpoint).stem}_{args.rung}_{name}"
         runs[name], summary = evaluate(request.spec, list(request.seeds), out_dir=where, workers=1, progress=False)
         line = (f"{name:10s} success {format_rate(summary['success_rate'], summary['episodes'])} "

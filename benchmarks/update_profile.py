@@ -14,6 +14,13 @@ depend on the values):
   this process's CPU time (``time.process_time``), which the other jobs of a
   shared machine do not inflate; the profiler's milliseconds are wall-clock,
   so only the shares within one profile compare.
+
+``--flops`` also prints the FLOPs of each phase of ``SacAgent.update``
+(``torch.utils.flop_counter``: the matrix products, which are what a
+CPU update spends its time on), each phase run on its own in the update's
+order, against the whole fast update and the reference update
+(tests/sac_reference.py). At equal GEMM efficiency the speed-up is the FLOP
+ratio, so the table says which phases a ×2 would have to remove.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from mjcrowd.policies.fast_encoder import encode_fast  # noqa: E402
 from mjcrowd.policies.networks import NetworkConfig  # noqa: E402
 from training.sac.replay import ReplayBuffer  # noqa: E402
 from training.sac.agent import SacAgent  # noqa: E402
+from training.sac.fast_heads import min_twin_q, q_fast, twin_q_fast  # noqa: E402
 
 
 def random_replay(n_humans: int, rng: np.random.Generator, size: int = 4096) -> ReplayBuffer:
@@ -86,12 +94,68 @@ def top_ops(agent: SacAgent, sample, updates: int, top: int) -> list[tuple[str, 
             for e in rows[:top]]
 
 
+def _gflop(fn) -> tuple[float, object]:
+    from torch.utils.flop_counter import FlopCounterMode
+
+    with FlopCounterMode(display=False) as counter:
+        out = fn()
+    return counter.get_total_flops() / 1e9, out
+
+
+def flops_by_phase(agent: SacAgent, batch: dict) -> list[tuple[str, float]]:
+    """(phase, GFLOP) of one ``SacAgent.update`` on ``batch``, its phases called
+    one by one as update() calls them (no optimiser steps: they multiply no
+    matrices); the last row is a whole update, counted alone."""
+    b, m = agent.tensors(batch), agent.model
+    rows = []
+
+    def count(name, fn):
+        gflop, out = _gflop(fn)
+        rows.append((name, gflop))
+        return out
+
+    count("targets on s' (target encoder, actor, target critics, selection over m)", lambda: agent.targets(b))
+    state = count("online encoder forward on s",
+                  lambda: encode_fast(m.encoder, b["agents"], b["hidden"], b.get("mask")))
+    q1, q2 = count("twin critics forward", lambda: twin_q_fast(m.critic, state, b["action"]))
+    count("critic loss backward (critics and encoder)", lambda: (q1.mean() + q2.mean()).backward())
+    features = state.detach()
+    action, log_prob = count("actor forward and sample", lambda: m.actor.sample(features))
+    m.critic.requires_grad_(False)
+    try:
+        q = count("min twin Q of the sampled action (critics frozen)", lambda: min_twin_q(m.critic, features, action))
+    finally:
+        m.critic.requires_grad_(True)
+    selection = count("selection forward", lambda: q_fast(m.selection, features, b["action"]))
+    count("actor and selection loss backward", lambda: (q.mean() + log_prob.mean() + selection.mean()).backward())
+    for network in (m.encoder, m.critic, m.actor, m.selection):
+        network.zero_grad(set_to_none=True)
+    rows.append(("whole update (counted alone)", _gflop(lambda: agent.update(batch))[0]))
+    return rows
+
+
+def print_flops(n: int, agent: SacAgent, batch: dict) -> None:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from sac_reference import ReferenceSacAgent
+
+    reference = ReferenceSacAgent(agent.model.config, 3e-4, 0.05, 0.99, 0.005, "cpu")
+    reference_gflop = _gflop(lambda: reference.update(batch))[0]
+    rows = flops_by_phase(agent, batch)
+    whole = rows[-1][1]
+    print(f"  GFLOP per update by phase, {n} humans (reference update {reference_gflop:.3f}; "
+          f"fast/reference = 1/{reference_gflop / whole:.2f}; a x2 at equal efficiency needs <= "
+          f"{reference_gflop / 2:.3f}):")
+    for name, gflop in rows:
+        print(f"  {name:<72}{gflop:8.3f}{100 * gflop / whole:7.1f}%")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--humans", type=int, nargs="+", default=[5, 10])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--updates", type=int, default=30, help="updates under the profiler")
     parser.add_argument("--top", type=int, default=12)
+    parser.add_argument("--flops", action="store_true", help="also the FLOPs of each phase of the update")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     for n in args.humans:
@@ -107,6 +171,8 @@ def main() -> None:
         print(f"  {'op':<40}{'ms/update':>10}{'share':>8}{'calls':>7}")
         for name, ms, part, calls in top_ops(agent, sample, args.updates, args.top):
             print(f"  {name:<40}{ms:10.2f}{100 * part:7.1f}%{calls:7d}")
+        if args.flops:
+            print_flops(n, agent, sample())
 
 
 if __name__ == "__main__":

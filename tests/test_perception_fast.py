@@ -261,9 +261,11 @@ def test_the_kernels_detect_a_batch_as_the_reference(name):
                                           old_tracker.step(old.centres).as_array())
 
 
-def test_mjcrowd_jit_picks_the_path_and_both_give_the_same_episode(monkeypatch):
+@pytest.mark.parametrize("scenario", [None, "corridor"])
+def test_mjcrowd_jit_picks_the_path_and_both_give_the_same_episode(monkeypatch, scenario):
     """``MJCROWD_JIT=1``: the env's perception runs its kernels from the first
-    episode; ``0``: the numpy path. Observations and tracking totals are the same."""
+    episode; ``0``: the numpy path. Observations and tracking totals are the
+    same, on the open floor and between walls (the map filter's kernel)."""
     from mjcrowd import jit
     from mjcrowd.env import CrowdNavEnv
     from mjcrowd.policies import make_policy
@@ -271,7 +273,7 @@ def test_mjcrowd_jit_picks_the_path_and_both_give_the_same_episode(monkeypatch):
 
     def rollout(mode):
         monkeypatch.setenv(jit.ENV_VAR, mode)
-        env = CrowdNavEnv(n_humans=5, **RUNGS["real"].env_kwargs())
+        env = CrowdNavEnv(n_humans=5, **({"scenario": scenario} if scenario else {}), **RUNGS["real"].env_kwargs())
         policy = make_policy("orca")
         obs, _ = env.reset(seed=3)
         policy.reset(np.random.default_rng(3))
@@ -292,3 +294,45 @@ def test_the_kernels_self_check_passes():
     from mjcrowd.perception import kernels
 
     assert kernels.self_check()
+
+
+@pytest.mark.parametrize("name", KERNEL_SETS)
+def test_the_kernels_map_filter_is_the_reference_one(name):
+    """``map_hits`` against ``detection._map_hits`` on random walls, pillars
+    (a == b) and hits, many of them at the tolerance's edge, with and
+    without the per-metre term: the same booleans."""
+    from mjcrowd.obstacles import ObstacleMap
+    from mjcrowd.perception.detection import _map_hits
+
+    kernels = _kernel_set(name)
+    rng = np.random.default_rng(31)
+    near = edge = 0
+    for _ in range(300):
+        k = int(rng.integers(1, 6))
+        a = rng.uniform(-6.0, 6.0, (k, 2))
+        b = np.where(rng.random((k, 1)) < 0.3, a, a + rng.normal(0.0, 3.0, (k, 2)))
+        capsules = np.column_stack([a, b, rng.uniform(0.0, 0.4, k)])
+        obstacles = ObstacleMap.from_capsules(capsules)
+        s = int(rng.integers(1, 6))
+        origins = rng.uniform(-3.0, 3.0, (s, 2))
+        m = int(rng.integers(1, 400))
+        scans = np.sort(rng.integers(0, s, m)).astype(np.int64)
+        # Hits spread over the room, and hits placed at a capsule's surface plus the tolerance.
+        points = rng.uniform(-8.0, 8.0, (m, 2))
+        on = rng.random(m) < 0.5
+        which = rng.integers(0, k, m)
+        t = rng.random(m)
+        axis_point = a[which] + t[:, None] * (b[which] - a[which])
+        direction = rng.normal(size=(m, 2))
+        direction /= np.hypot(direction[:, 0], direction[:, 1])[:, None]
+        for distance, per_metre in ((0.25, 0.0), (0.25, 0.03), (0.1, 0.5)):
+            offset = capsules[which, 4] + distance + rng.choice([-1e-12, 0.0, 1e-12, 0.05, -0.05], m)
+            placed = np.where(on[:, None], axis_point + offset[:, None] * direction, points)
+            want = _map_hits(placed, origins.take(scans, axis=0), obstacles, distance, per_metre)
+            got = kernels.map_hits(placed, scans, origins, obstacles.capsules, distance, per_metre)
+            assert got.dtype == np.bool_
+            np.testing.assert_array_equal(got, want)
+            near += int(want.sum())
+            edge += int((want != _map_hits(placed, origins.take(scans, axis=0), obstacles, distance * (1 + 1e-9),
+                                           per_metre)).sum())
+    assert near > 10_000 and edge > 0  # both outcomes, and cases within a hair of the edge

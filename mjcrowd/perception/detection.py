@@ -276,12 +276,17 @@ def detect_scans(beams: np.ndarray, points: np.ndarray, scans: np.ndarray, origi
     non-decreasing); ``origins`` (S, 2) the sensor positions. With
     ``obstacles`` (an ``ObstacleMap``) the hits near them are dropped first,
     as ``drop_map_hits`` drops them. The same floats as one scan at a time.
-    ``kernels`` (``mjcrowd.perception.kernels``): segment and centre in one
-    call of its ``segment_centres``, with the same floats.
+    ``kernels`` (``mjcrowd.perception.kernels``): the map filter in one call
+    of its ``map_hits``, segment and centre in one of its
+    ``segment_centres``, with the same floats.
     """
     if _map_filter_on(obstacles, config.map_filter_distance, config.map_filter_per_metre) and len(beams):
-        keep = ~_map_hits(points, origins.take(scans, axis=0), obstacles, config.map_filter_distance,
-                          config.map_filter_per_metre)
+        if kernels is not None:
+            keep = ~kernels.map_hits(points, scans, origins, obstacles.capsules, config.map_filter_distance,
+                                     config.map_filter_per_metre)
+        else:
+            keep = ~_map_hits(points, origins.take(scans, axis=0), obstacles, config.map_filter_distance,
+                              config.map_filter_per_metre)
         beams, points, scans = beams[keep], points[keep], scans[keep]
     if kernels is not None:
         centres, half_widths, counts, bounds = kernels.segment_centres(

@@ -7,6 +7,7 @@ calls, not its arithmetic, so the loops around them are numba kernels:
   geom, and their directions for ``mj_multiRay``), ``gather_hits`` and
   ``add_noise`` the rest of ``MujocoLidar.scan``;
 - ``place_points``: the hits placed in the world, a control step's scans at once;
+- ``map_hits``: ``detect_scans``' map filter (the hits near a known wall);
 - ``segment_centres``: ``detect_scans``' jump segmentation and cluster centres;
 - ``gate_inputs``, ``costs``, ``select`` and ``finish``: ``Tracker.step``
   around the calls that stay numpy's (below).
@@ -159,6 +160,53 @@ def place_points(values, beams, scans, directions, origins, n_beams):
 
 
 # -- detection -------------------------------------------------------------------
+
+
+# -- the map filter -------------------------------------------------------------
+
+
+@njit
+def map_hits(points, scans, origins, capsules, distance, per_metre):
+    """``detection._map_hits`` of a batch: (M,) True where a hit (M, 2) of scan
+    ``scans[m]`` lies within ``distance`` (plus ``per_metre`` times its range
+    from ``origins[scans[m]]``) of a capsule (K, 5) ``[x1, y1, x2, y2, r]``.
+
+    ``obstacles._point_segment_distance``'s arithmetic per (hit, capsule),
+    its two-term einsums as x·x' + y·y', less the radius, then ``min <
+    tolerance`` as any(clearance < tolerance), and False where a clearance
+    is NaN (``np.min`` passes a NaN on). A corridor's wall hits are most of
+    a scan, so the hypot is taken only where the squared distance cannot
+    rule the capsule out: the bound is 1e-9 wider than what the rounding of
+    the squares, the hypot and the subtraction can move. ``np.hypot`` is
+    libm's, compiled and as plain Python (CPython's ``math.hypot`` is not)."""
+    m, k = points.shape[0], capsules.shape[0]
+    near = np.zeros(m, dtype=np.bool_)
+    for i in range(m):
+        px, py = points[i, 0], points[i, 1]
+        tolerance = distance
+        if per_metre > 0.0:
+            s = scans[i]
+            tolerance = distance + per_metre * np.hypot(px - origins[s, 0], py - origins[s, 1])
+        hit, undefined = False, False
+        for c in range(k):  # every capsule, as np.min reads them all
+            ax, ay, r = capsules[c, 0], capsules[c, 1], capsules[c, 4]
+            abx, aby = capsules[c, 2] - ax, capsules[c, 3] - ay
+            length_sq = abx * abx + aby * aby
+            apx, apy = px - ax, py - ay
+            u = (apx * abx + apy * aby) / _larger(length_sq, 1e-300)
+            u = _larger(u, 0.0)  # np.clip(u, 0, 1): a NaN stays NaN
+            u = u if (u <= 1.0 or math.isnan(u)) else 1.0
+            cx, cy = apx - u * abx, apy - u * aby
+            reach = (tolerance + r) * (1.0 + 1e-9) + 1e-300
+            if tolerance + r >= 0.0 and cx * cx + cy * cy > reach * reach:
+                continue  # hypot - r >= tolerance for certain (a NaN fails the test)
+            clearance = np.hypot(cx, cy) - r
+            if math.isnan(clearance):
+                undefined = True
+            elif clearance < tolerance:
+                hit = True
+        near[i] = hit and not undefined
+    return near
 
 
 @njit
@@ -479,4 +527,24 @@ def self_check() -> bool:
             a, b = python.step(want.centres), compiled.step(got.centres)
             if a.as_array().tobytes() != b.as_array().tobytes():
                 return False
+    return _map_filter_checks(rng)
+
+
+def _map_filter_checks(rng: np.random.Generator) -> bool:
+    """``map_hits`` against ``detection._map_hits``: two walls and a pillar,
+    hits around them and at the tolerance's edge."""
+    from mjcrowd.obstacles import ObstacleMap
+    from mjcrowd.perception.detection import _map_hits
+
+    obstacles = ObstacleMap.from_capsules([[-5.0, 2.0, 5.0, 2.0, 0.1], [-5.0, -2.0, 5.0, -2.1, 0.1],
+                                           [1.0, 0.5, 1.0, 0.5, 0.3]])
+    origins = rng.uniform(-1.0, 1.0, (5, 2))
+    scans = np.repeat(np.arange(5), 200)
+    points = rng.uniform(-5.0, 5.0, (1000, 2))
+    points[::2, 1] = rng.choice([2.0, -2.05], 500) + rng.normal(0.0, 0.2, 500)  # about the walls
+    for distance, per_metre in ((0.25, 0.0), (0.25, 0.03)):
+        want = _map_hits(points, origins.take(scans, axis=0), obstacles, distance, per_metre)
+        got = map_hits(points, scans, origins, obstacles.capsules, distance, per_metre)
+        if not (want.any() and (~want).any() and np.array_equal(want, got)):
+            return False
     return True
