@@ -423,6 +423,31 @@ def test_fine_tuning_from_a_checkpoint_without_critics_needs_a_critic_warmup(tmp
         TrainConfig(critic_warmup=-1)
 
 
+def test_a_run_starts_from_a_checkpoint_of_another_crowd_size(tmp_path):
+    """The crowd size is not in the weights: a 3-human run takes a 2-human
+    checkpoint's policy (a curriculum over crowd sizes), deploy or training
+    checkpoint; any other difference of the network is still refused."""
+    _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
+    small = tmp_path / "run" / "best.pt"
+    policy = {k: v for k, v in load_model(small)[0].state_dict().items() if k.startswith(("encoder.", "actor."))}
+    trainer = Trainer(TrainConfig(out=str(tmp_path / "bigger"), init_from=str(small), critic_warmup=100,
+                                  **{**TINY, "n_humans": 3}))
+    trainer.prepare()
+    assert trainer.network_config.n_humans == 3
+    weights = trainer.agent.model.state_dict()
+    for name, tensor in policy.items():
+        torch.testing.assert_close(weights[name], tensor)
+    latest = str(tmp_path / "run" / "latest.pt")
+    Trainer(TrainConfig(out=str(tmp_path / "from-latest"), init_from=latest, **{**TINY, "n_humans": 3})).prepare()
+    payload = load_checkpoint(small)
+    payload["network"] = {**payload["network"], "attention_dim": 7}
+    other = tmp_path / "other.pt"
+    save_checkpoint(other, {k: v for k, v in payload.items() if k != "format"})
+    with pytest.raises(CheckpointError, match="another network config"):
+        Trainer(TrainConfig(out=str(tmp_path / "refused"), init_from=str(other), critic_warmup=100,
+                            **{**TINY, "n_humans": 3})).prepare()
+
+
 def test_critic_warmup_trains_fresh_critics_on_a_held_actor(tmp_path):
     _run(tmp_path, n_humans=2, rl_episodes=0, il_episodes=2)
     small = tmp_path / "run" / "best.pt"

@@ -14,6 +14,7 @@ checkpoint are written once, by the resumed run.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections import deque
@@ -93,7 +94,10 @@ class Trainer(TrainingRun):
             self._start_from(Path(self.config.init_from))
 
     def _check_network(self, path: Path, payload: dict) -> None:
-        if payload["network"] != network_config_to_dict(self.network_config):
+        # The crowd size is not in the weights (attention takes any number of
+        # humans): a run may start from a checkpoint of another size, a curriculum.
+        theirs = {**payload["network"], "n_humans": self.network_config.n_humans}
+        if theirs != network_config_to_dict(self.network_config):
             raise CheckpointError(f"{path} was trained with another network config: {payload['network']}")
 
     def _start_from(self, path: Path) -> None:
@@ -129,7 +133,8 @@ class Trainer(TrainingRun):
                                   "latest.pt, or start fresh critics on its actor with --critic-warmup N, "
                                   "--value-pretrain-episodes N or --values-only")
         weights = payload["model"]
-        loaded = network_config_from_dict(payload["network"])
+        loaded = dataclasses.replace(network_config_from_dict(payload["network"]),
+                                     n_humans=self.network_config.n_humans)  # as _check_network: not in the weights
         if can_widen(loaded, self.network_config):
             # The variant starts as the SH-SACGNN policy it loads: zero weights on its new inputs.
             weights = widen_weights(weights, loaded, self.network_config)
