@@ -72,7 +72,7 @@ def main() -> None:
 
     from mjcrowd.evaluation.evaluate import EvalSpec, evaluate
     from mjcrowd.evaluation.request import build_request
-    from mjcrowd.evaluation.statistics import format_p, format_rate, paired_records
+    from mjcrowd.evaluation.statistics import format_screen_line, paired_records
 
     request = build_request({"policy": "sh-sacgnn", "checkpoint": args.checkpoint, "humans": args.humans,
                              "rung": args.rung, "cases": args.cases, "seed_start": args.seed_start,
@@ -91,13 +91,8 @@ def main() -> None:
         spec = EvalSpec(base.policy, base.policy_kwargs, env_kwargs, base.identity)
         where = Path(args.out) / f"{Path(args.checkpoint).stem}_{args.rung}_{index}"
         runs[text], summary = evaluate(spec, list(request.seeds), out_dir=where, workers=1, progress=False)
-        line = (f"{text:50s} success {format_rate(summary['success_rate'], summary['episodes'])} "
-                f"collision {summary['collision_rate']:.3f} timeout {summary['timeout_rate']:.3f}")
-        if text != "default":
-            p = paired_records(runs["default"], runs[text])
-            line += (f"  paired {p.difference:+.3f} [{p.low:+.3f}, {p.high:+.3f}], lost {p.lost} / "
-                     f"gained {p.gained}, McNemar p {format_p(p.p_mcnemar)}")
-        print(line, flush=True)
+        paired = paired_records(runs["default"], runs[text]) if text != "default" else None
+        print(format_screen_line(text, summary, paired, width=50), flush=True)
 
 
 if __name__ == "__main__":

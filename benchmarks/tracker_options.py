@@ -44,7 +44,7 @@ def main() -> None:
     # After the options exist: the request's --tracker choices are read at import.
     from mjcrowd.evaluation.evaluate import evaluate
     from mjcrowd.evaluation.request import build_request
-    from mjcrowd.evaluation.statistics import format_p, format_rate, paired_records
+    from mjcrowd.evaluation.statistics import format_screen_line, paired_records
 
     runs = {}
     for name in names:
@@ -53,13 +53,8 @@ def main() -> None:
                                  "rule": args.rule, "tracker": name})
         where = Path(args.out) / f"{Path(args.checkpoint).stem}_{args.rung}_{name}"
         runs[name], summary = evaluate(request.spec, list(request.seeds), out_dir=where, workers=1, progress=False)
-        line = (f"{name:10s} success {format_rate(summary['success_rate'], summary['episodes'])} "
-                f"collision {summary['collision_rate']:.3f} timeout {summary['timeout_rate']:.3f}")
-        if "default" in runs and name != "default":
-            p = paired_records(runs["default"], runs[name])
-            line += (f"  paired {p.difference:+.3f} [{p.low:+.3f}, {p.high:+.3f}], lost {p.lost} / "
-                     f"gained {p.gained}, McNemar p {format_p(p.p_mcnemar)}")
-        print(line, flush=True)
+        paired = paired_records(runs["default"], runs[name]) if "default" in runs and name != "default" else None
+        print(format_screen_line(name, summary, paired), flush=True)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import pytest
 from mjcrowd.evaluation.statistics import (
     format_p,
     format_rate,
+    format_screen_line,
     mcnemar_exact,
     paired_comparison,
     paired_from_counts,
@@ -103,3 +104,14 @@ def test_bootstrap_mean_interval_is_seeded_and_stays_in_range():
     half = 1.96 * math.sqrt(0.7 * 0.3 / 1000)
     low, high = bootstrap_mean_interval(big, resamples=20000)
     assert abs(low - (0.7 - half)) < 0.005 and abs(high - (0.7 + half)) < 0.005
+
+
+def test_a_screening_line_gives_the_rate_the_rates_and_the_paired_change():
+    summary = {"success_rate": 0.9, "episodes": 200, "collision_rate": 0.075, "timeout_rate": 0.025}
+    plain = format_screen_line("default", summary)
+    assert plain == f"default    success {format_rate(0.9, 200)} collision 0.075 timeout 0.025"
+    paired = paired_comparison([True] * 180 + [False] * 20, [True] * 176 + [False] * 4 + [True] * 8 + [False] * 12)
+    line = format_screen_line("tip-60", summary, paired, width=6)
+    assert line.startswith("tip-60 success 0.900")
+    assert line.endswith(f"paired {paired.difference:+.3f} [{paired.low:+.3f}, {paired.high:+.3f}], "
+                         f"lost 4 / gained 8, McNemar p {format_p(paired.p_mcnemar)}")

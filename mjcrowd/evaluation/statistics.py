@@ -142,6 +142,18 @@ def format_p(p: float) -> str:
     return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
+def format_screen_line(label: str, summary: dict, paired: PairedComparison | None = None, width: int = 10) -> str:
+    """One line of a screening (benchmarks/tracker_options.py, perception_options.py):
+    a run's success with its Wilson interval, collision and timeout rates, and
+    its paired change against the baseline when ``paired`` is given."""
+    line = (f"{label:{width}s} success {format_rate(summary['success_rate'], summary['episodes'])} "
+            f"collision {summary['collision_rate']:.3f} timeout {summary['timeout_rate']:.3f}")
+    if paired is not None:
+        line += (f"  paired {paired.difference:+.3f} [{paired.low:+.3f}, {paired.high:+.3f}], lost {paired.lost} / "
+                 f"gained {paired.gained}, McNemar p {format_p(paired.p_mcnemar)}")
+    return line
+
+
 # -- means of per-episode metrics ---------------------------------------------------
 
 BOOTSTRAP_RESAMPLES = 2000
