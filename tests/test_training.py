@@ -438,7 +438,9 @@ def test_a_run_starts_from_a_checkpoint_of_another_crowd_size(tmp_path):
     for name, tensor in policy.items():
         torch.testing.assert_close(weights[name], tensor)
     latest = str(tmp_path / "run" / "latest.pt")
-    Trainer(TrainConfig(out=str(tmp_path / "from-latest"), init_from=latest, **{**TINY, "n_humans": 3})).prepare()
+    from_latest = Trainer(TrainConfig(out=str(tmp_path / "from-latest"), init_from=latest, **{**TINY, "n_humans": 3}))
+    from_latest.prepare()
+    assert from_latest.state["stage"] == "rl" and from_latest.network_config.n_humans == 3
     payload = load_checkpoint(small)
     payload["network"] = {**payload["network"], "attention_dim": 7}
     other = tmp_path / "other.pt"

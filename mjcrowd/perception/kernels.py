@@ -159,9 +159,6 @@ def place_points(values, beams, scans, directions, origins, n_beams):
     return points
 
 
-# -- detection -------------------------------------------------------------------
-
-
 # -- the map filter -------------------------------------------------------------
 
 
@@ -207,6 +204,9 @@ def map_hits(points, scans, origins, capsules, distance, per_metre):
                 hit = True
         near[i] = hit and not undefined
     return near
+
+
+# -- detection -------------------------------------------------------------------
 
 
 @njit
