@@ -174,6 +174,38 @@ def test_human_constants_match_the_template():
     model.site(human.SITE)
 
 
+def _strictly_inside_cylinder(model, geom_id, radius, half_height) -> bool:
+    """Whether geom ``geom_id`` (a sphere or an upright cylinder, in its body's
+    frame) lies strictly inside an upright cylinder about the body's z axis."""
+    x, y, z = model.geom_pos[geom_id]
+    kind, size = model.geom_type[geom_id], model.geom_size[geom_id]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        r, h = size[0], size[0]
+    elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        np.testing.assert_allclose(model.geom_quat[geom_id], [1, 0, 0, 0])
+        r, h = size[0], size[1]
+    else:
+        raise AssertionError(f"geom {geom_id}: not a sphere or a cylinder")
+    return math.hypot(x, y) + r < radius and abs(z) + h < half_height
+
+
+def test_human_visuals_lie_strictly_inside_the_collision_cylinder():
+    """Why the LiDAR scans only the collision group (``scene.LIDAR_GROUPS``):
+    a beam that could meet a visual meets the collision cylinder first."""
+    model = mujoco.MjModel.from_xml_path(str(human.XML_PATH))
+    collision = model.geom(human.COLLISION_GEOM)
+    assert collision.group[0] == crowd_scene.COLLISION_GROUP
+    visuals = [g for g in range(model.ngeom) if model.geom_group[g] == crowd_scene.VISUAL_GROUP]
+    assert visuals and len(visuals) == model.ngeom - 1
+    radius, half_height = collision.size[:2]
+    for g in visuals:
+        assert model.geom_contype[g] == model.geom_conaffinity[g] == 0
+        assert _strictly_inside_cylinder(model, g, radius, half_height), model.geom(g).name
+    # The check can fail: a visual as wide as the cylinder is not inside it.
+    model.geom_size[visuals[0]][0] = radius
+    assert not _strictly_inside_cylinder(model, visuals[0], radius, half_height)
+
+
 @pytest.mark.filterwarnings("ignore:.*DISPLAY:UserWarning")  # dm_control probes GLFW on import
 def test_composes_with_dm_control_mjcf():
     """The README recipe: drop the model's free joint, put one on the attachment frame."""

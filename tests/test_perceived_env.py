@@ -254,6 +254,46 @@ def test_bad_perception_config_names_the_problem(kwargs, message):
         PerceptionConfig(tracker=TrackerConfig(scan_period=0.1))
 
 
+@pytest.mark.parametrize("robot_model, scenario", [("scout_mini", "circle_crossing"), ("kobuki", "corridor")])
+def test_scanning_the_solid_groups_equals_scanning_every_group_but_the_floor(robot_model, scenario):
+    """The default ``LIDAR_GROUPS`` (obstacles and collision geoms) against
+    every group but the floor's (the scan before it), at every scan of
+    ``real`` episodes among 10 humans: the same ranges and geom ids."""
+    from mjcrowd.perception import MujocoLidar
+    from mjcrowd.policies import make_policy
+    from mjcrowd.rungs import RUNGS
+    from mjcrowd.worlds.scene import FLOOR_GROUP
+
+    env = CrowdNavEnv(n_humans=10, robot_model=robot_model, scenario=scenario, **RUNGS["real"].env_kwargs())
+    scene = env.world.scene
+    every = tuple(g for g in range(6) if g != FLOOR_GROUP)
+    solid = MujocoLidar(scene.model, scene.data, LidarConfig(), scene.robot_body_id, robot=scene.robot)
+    full = MujocoLidar(scene.model, scene.data, LidarConfig(), scene.robot_body_id, geom_groups=every,
+                       robot=scene.robot)
+    hit_geoms = set()
+
+    def compare(_time: float) -> None:
+        ranges = solid.scan(None)
+        np.testing.assert_array_equal(ranges, full.scan(None))
+        np.testing.assert_array_equal(solid.geom_ids, full.geom_ids)
+        hit_geoms.update(solid.geom_ids[np.isfinite(ranges)].tolist())
+
+    env.world.add_frame_hook(compare, period=0.05)
+    policy = make_policy("orca")
+    for seed in (1000, 1001):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(np.random.default_rng(seed))
+        for _ in range(40):
+            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+            if terminated or truncated:
+                break
+    env.close()
+    humans = {scene.model.geom(f"human_{i}/body_collision").id for i in range(10)}
+    assert len(hit_geoms & humans) >= 5  # the beams met the crowd (and, in the corridor, its walls)
+    if scenario == "corridor":
+        assert hit_geoms - humans
+
+
 def test_the_culled_mujoco_scan_equals_casting_every_beam():
     from mjcrowd.perception import MujocoLidar
     from mjcrowd.scenarios import circle_crossing

@@ -168,12 +168,15 @@ class MujocoLidar:
     below 0.1 % for tilts under 2.5°. ``origin`` and ``heading`` give the
     sensor's planar pose at the latest scan.
 
-    Exclusions: ``body_id``'s own geoms (``bodyexclude``), and the floor by
-    its geom group (``mjcrowd.worlds.scene.FLOOR_GROUP``, the only geom of
-    it): static obstacles (walls, pillars) are hit. ``bodyexclude`` does not
-    cover child bodies (the wheels), but at 0.45 m no robot geom is in the
-    slice. ``geom_groups`` limits the hits to those groups (None: every
-    group but the floor's).
+    Exclusions: ``body_id``'s own geoms (``bodyexclude``), and every geom
+    outside ``geom_groups``. By default (None) those are the solid geoms
+    (``mjcrowd.worlds.scene.LIDAR_GROUPS``): static obstacles (walls,
+    pillars) and the bodies' collision geoms. The floor (``FLOOR_GROUP``) is
+    never scanned, and neither are the visuals: a human's lie inside its
+    collision cylinder, so they never held a first hit, and skipping them
+    makes ``mj_multiRay`` 1.2-1.7x faster for the same ranges and geom ids
+    (tests/test_perceived_env.py casts both). ``bodyexclude`` does not cover
+    child bodies (the wheels), but at 0.45 m no robot geom is in the slice.
 
     ``cull`` (default): only beams that can meet a geom are cast. Every
     candidate geom's bounding sphere (``geom_rbound``) cuts the scan plane in
@@ -219,10 +222,10 @@ class MujocoLidar:
         self._ids = np.empty(n, dtype=np.int32)
         self._every_beam = np.arange(n)
         self.geom_ids = np.empty(n, dtype=np.int32)  # hit geom per beam, -1 for none
-        from mjcrowd.worlds.scene import FLOOR_GROUP
+        from mjcrowd.worlds.scene import FLOOR_GROUP, LIDAR_GROUPS
 
         if geom_groups is None:
-            geom_groups = tuple(g for g in range(6) if g != FLOOR_GROUP)
+            geom_groups = LIDAR_GROUPS
         require(all(0 <= g < 6 for g in geom_groups), f"geom_groups must lie in 0..5, got {geom_groups!r}")
         geom_groups = tuple(g for g in geom_groups if g != FLOOR_GROUP)
         self._groups = np.zeros(6, dtype=np.uint8)

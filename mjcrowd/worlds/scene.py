@@ -76,6 +76,14 @@ FLOOR_GROUP = 0  # arena.xml's floor: the only geom of group 0 (the LiDAR skips 
 # Static obstacles (the pool of build_mjcf):
 OBSTACLES_BODY = "obstacles"
 OBSTACLE_GROUP = 1  # drawn by default (groups 0-2), seen by the LiDAR
+# The bodies' MJCF (human.xml, the robots'): collision geoms in group 3, seen by
+# the LiDAR; visual geoms in group 2, drawn and never scanned. Every human
+# visual lies strictly inside its collision cylinder (tests/test_assets.py), so a
+# beam meets the cylinder first and scanning the visuals too changes no hit; it
+# only costs mj_multiRay a test per geom and beam.
+VISUAL_GROUP = 2
+COLLISION_GROUP = 3
+LIDAR_GROUPS = (OBSTACLE_GROUP, COLLISION_GROUP)  # what a LiDAR's beams can hit by default
 WALL_HEIGHT = 2.0  # m, above the humans (1.7 m) and the LiDAR slice
 # contype/conaffinity 2/2: meets the chassis (4/2), the wheels (1/3) and the
 # humans (2/4), never the floor (1/1); static-static pairs MuJoCo skips itself.
