@@ -99,6 +99,7 @@ def compare(rev: str, rounds: int, seconds: float, clock_name: str) -> None:
                   f"ratio = here / there (> 1: this checkout is faster)")
             print(f"{'humans':>6}  {'here step/s':>11}  {'there step/s':>12}  {'ratio':>6}  "
                   f"{'here loop/s':>11}  {'there loop/s':>12}  {'ratio':>6}")
+            rounds_ratios = []
             for n in (5, 10):
                 here, there = [], []
                 for _ in range(rounds):
@@ -108,6 +109,11 @@ def compare(rev: str, rounds: int, seconds: float, clock_name: str) -> None:
                 h_loop, t_loop = (statistics.median(r[1] for r in rs) for rs in (here, there))
                 print(f"{n:>6}  {h_step:>11.0f}  {t_step:>12.0f}  {h_step / t_step:>5.2f}x  "
                       f"{h_loop:>11.0f}  {t_loop:>12.0f}  {h_loop / t_loop:>5.2f}x")
+                rounds_ratios.append((n, [h[0] / t[0] for h, t in zip(here, there)]))
+            # Each round's two processes ran back to back: their ratio shows how far the machine's drift reaches.
+            for n, ratios in rounds_ratios:
+                print(f"step ratio per round, {n} humans: " + " ".join(f"{r:.2f}" for r in ratios)
+                      + f" (median {statistics.median(ratios):.2f})")
         finally:
             subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(other)], capture_output=True)
 

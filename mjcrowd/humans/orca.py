@@ -58,9 +58,13 @@ class RvoSolver:
             )
         self.n_agents = len(radii)
         self._setters = (self._sim.set_agent_position, self._sim.set_agent_velocity, self._sim.set_agent_pref_velocity)
+        # The humans' velocities RVO2 holds after the last crowd_velocities: the
+        # array it returned, and its values (see there).
+        self._held, self._held_values = None, None
 
     def solve(self, positions, velocities, pref_velocities, n_out: int) -> list[tuple[float, float]]:
         """New velocities of the first ``n_out`` agents; inputs are (x, y) sequences."""
+        self._held = self._held_values = None
         sim = self._sim
         for i, (p, v, u) in enumerate(zip(positions, velocities, pref_velocities)):
             sim.set_agent_position(i, p)
@@ -70,20 +74,32 @@ class RvoSolver:
         return [sim.get_agent_velocity(i).to_tuple() for i in range(n_out)]
 
     def crowd_velocities(self, positions: list, velocities: list, targets: list, speed_scale: list | None,
-                         robot: tuple | None) -> np.ndarray:
+                         robot: tuple | None, velocity_array: np.ndarray | None = None) -> np.ndarray:
         """The humans' new velocities (N, 2) from their (x, y) lists towards
         their targets, slowed by ``speed_scale`` where given, with ``robot``
         ((x, y), (vx, vy)) as the last, goal-less agent when it is visible.
 
         ``solve`` for a crowd, in one pass: RVO2's per-agent setters are the
         cost of a step, so nothing else is built per agent (tuples, which
-        pybind11 converts faster than lists)."""
+        pybind11 converts faster than lists; ``preferred_velocity`` inline).
+
+        ``velocity_array``: the array ``velocities`` was read from. When it is
+        the array the last call returned, unchanged (a kinematic world moves
+        the humans at exactly the velocities it was given), RVO2 already holds
+        those velocities: its step ends with velocity = new velocity, which
+        the returned floats are. Their setters are then skipped; the solver's
+        inputs, and so its floats, are the same."""
         set_position, set_velocity, set_pref = self._setters
-        for i, ((px, py), (vx, vy), target) in enumerate(zip(positions, velocities, targets)):
+        held = velocity_array is not None and velocity_array is self._held and velocities == self._held_values
+        for i, ((px, py), (vx, vy), (gx, gy)) in enumerate(zip(positions, velocities, targets)):
             position = (px, py)
             set_position(i, position)
-            set_velocity(i, (vx, vy))
-            u, v = preferred_velocity(position, target)
+            if not held:
+                set_velocity(i, (vx, vy))
+            u, v = gx - px, gy - py  # preferred_velocity(position, target), inline
+            length = (u * u + v * v) ** 0.5
+            if length > 1.0:
+                u, v = u / length, v / length
             if speed_scale is not None:  # slower walkers (a family's flow speed)
                 k = speed_scale[i]
                 u, v = u * k, v * k
@@ -96,7 +112,9 @@ class RvoSolver:
         sim = self._sim
         sim.do_step()
         get = sim.get_agent_velocity
-        return np.array([get(i).to_tuple() for i in range(len(positions))])
+        out = np.array([get(i).to_tuple() for i in range(len(positions))])
+        self._held, self._held_values = out, out.tolist()
+        return out
 
 
 class OrcaCrowd(Crowd):
@@ -155,7 +173,7 @@ class OrcaCrowd(Crowd):
     def velocities(self, human_pos, human_vel, human_goals, robot_pos, robot_vel) -> np.ndarray:
         robot = (tuple(robot_pos.tolist()), tuple(robot_vel.tolist())) if self.robot_visible else None
         return self._solver.crowd_velocities(human_pos.tolist(), human_vel.tolist(), human_goals.tolist(),
-                                             self._speed_scale, robot)
+                                             self._speed_scale, robot, human_vel)
 
 
 def crowdnav_orca_velocity(
