@@ -4,9 +4,12 @@ Prints two rates per crowd size: env.step alone and the whole loop (reset +
 policy + step).
 
 ``--against REV`` measures the code of another commit the same way, in a
-``git worktree`` of it run under this venv (``PYTHONPATH`` pointing at it),
-interleaved with this checkout round by round, and prints the ratio of the
-medians: a comparison anyone can rerun on their own machine, e.g.
+``git worktree`` of it run under this venv (``PYTHONPATH`` pointing at it):
+one warm process of each code, alternating short bursts (``--seconds``,
+``--rounds`` of them; the order swaps every round), so a drift of the
+machine's speed weighs on both. It prints the ratio of the medians and the
+spread of the rounds' ratios: a comparison anyone can rerun on their own
+machine, e.g.
 ``--against e0ff9c8`` for the step before the masks, events and delay
 buffers. (The CrowdNav figures once hard-coded here did not reproduce on
 another machine, so they are gone.)
@@ -17,7 +20,7 @@ seconds never reaches their ``WARM_STEPS``); ``MJCROWD_JIT=0`` measures the
 numpy step.
 
     python benchmarks/env_throughput.py [--seconds 5]
-    python benchmarks/env_throughput.py --against e0ff9c8 --rounds 3 --seconds 3 [--clock cpu]
+    python benchmarks/env_throughput.py --against e0ff9c8 [--rounds 20 --seconds 0.5] [--clock cpu]
 """
 
 from __future__ import annotations
@@ -41,39 +44,70 @@ REPO = Path(__file__).resolve().parents[1]
 CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
 
 
-def measure(n_humans: int, seconds: float, clock_name: str = "wall") -> tuple[float, float, int]:
-    from mjcrowd.env import CrowdNavEnv
-    from mjcrowd.policies import make_policy
+class Stepper:
+    """The measured loop, resumable: ORCA humans, the straight robot, episodes
+    from seed 2000 on, carried across ``run`` calls."""
 
-    clock = CLOCKS[clock_name]
-    env = CrowdNavEnv(n_humans=n_humans)
-    policy = make_policy("straight")
-    steps = episodes = 0
-    step_time = 0.0
-    start = clock()
-    while clock() - start < seconds:
-        obs, _ = env.reset(seed=2000 + episodes)
-        episodes += 1
-        while True:
-            action = policy.act(obs)
+    def __init__(self, n_humans: int, clock_name: str = "wall") -> None:
+        from mjcrowd.env import CrowdNavEnv
+        from mjcrowd.policies import make_policy
+
+        self.clock = CLOCKS[clock_name]
+        self.env = CrowdNavEnv(n_humans=n_humans)
+        self.policy = make_policy("straight")
+        self.episodes = 0
+        self.obs = None
+
+    def run(self, seconds: float) -> tuple[float, float, int]:
+        """Steps for about ``seconds``: env.step rate, whole-loop rate (with
+        resets and the policy) and the number of steps."""
+        clock, env, policy = self.clock, self.env, self.policy
+        steps, step_time = 0, 0.0
+        start = clock()
+        while clock() - start < seconds:
+            if self.obs is None:
+                self.obs, _ = env.reset(seed=2000 + self.episodes)
+                self.episodes += 1
+            action = policy.act(self.obs)
             t0 = clock()
-            obs, _, terminated, truncated, _ = env.step(action)
+            self.obs, _, terminated, truncated, _ = env.step(action)
             step_time += clock() - t0
             steps += 1
             if terminated or truncated:
-                break
-    total = clock() - start
-    return steps / step_time, steps / total, steps
+                self.obs = None
+        return steps / step_time, steps / (clock() - start), steps
 
 
-def _measure_in(code_root: Path, n_humans: int, seconds: float, clock_name: str) -> tuple[float, float, int]:
-    """``measure`` in a fresh process whose ``mjcrowd`` is the one under ``code_root``."""
-    script = (f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); from env_throughput import "
-              f"measure; print(json.dumps(measure({n_humans}, {seconds}, {clock_name!r})))")
-    env = {**os.environ, "PYTHONPATH": str(code_root)}
-    done = subprocess.run([sys.executable, "-c", script], cwd=code_root, env=env, capture_output=True, text=True,
-                          check=True)
-    return tuple(json.loads(done.stdout.strip().splitlines()[-1]))
+def measure(n_humans: int, seconds: float, clock_name: str = "wall") -> tuple[float, float, int]:
+    return Stepper(n_humans, clock_name).run(seconds)
+
+
+class _Worker:
+    """A process whose ``mjcrowd`` is the one under ``code_root``, holding a
+    warm ``Stepper`` and running bursts on request (a line with the seconds
+    in, a JSON line out): two of them alternate bursts a fraction of a second
+    long, so the machine's drift weighs on both alike."""
+
+    SCRIPT = ("import json, sys; sys.path.insert(0, {bench!r}); from env_throughput import Stepper; "
+              "stepper = Stepper({n}, {clock!r}); stepper.run(1.0); print('ready', flush=True)\n"
+              "for line in sys.stdin: print(json.dumps(stepper.run(float(line))), flush=True)")
+
+    def __init__(self, code_root: Path, n_humans: int, clock_name: str) -> None:
+        script = self.SCRIPT.format(bench=str(REPO / "benchmarks"), n=n_humans, clock=clock_name)
+        self.process = subprocess.Popen([sys.executable, "-c", script], cwd=code_root, text=True,
+                                        env={**os.environ, "PYTHONPATH": str(code_root)},
+                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        if self.process.stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the benchmark worker under {code_root} did not start")
+
+    def burst(self, seconds: float) -> tuple[float, float, int]:
+        self.process.stdin.write(f"{seconds}\n")
+        self.process.stdin.flush()
+        return tuple(json.loads(self.process.stdout.readline()))
+
+    def close(self) -> None:
+        self.process.stdin.close()
+        self.process.wait()
 
 
 def _describe(rev: str) -> str:
@@ -95,25 +129,33 @@ def compare(rev: str, rounds: int, seconds: float, clock_name: str) -> None:
         try:
             print(f"here:  this checkout, {_describe('HEAD')}")
             print(f"there: {rev} through a git worktree, {_describe(rev)}")
-            print(f"{rounds} interleaved rounds of {seconds:g} s ({clock_name} clock) per crowd size, medians; "
-                  f"ratio = here / there (> 1: this checkout is faster)")
+            print(f"per crowd size, a warm process of each, {rounds} rounds of a {seconds:g} s burst in each "
+                  f"({clock_name} clock; the order swaps every round); medians; ratio = here / there "
+                  f"(> 1: this checkout is faster)")
             print(f"{'humans':>6}  {'here step/s':>11}  {'there step/s':>12}  {'ratio':>6}  "
                   f"{'here loop/s':>11}  {'there loop/s':>12}  {'ratio':>6}")
             rounds_ratios = []
             for n in (5, 10):
-                here, there = [], []
-                for _ in range(rounds):
-                    here.append(_measure_in(REPO, n, seconds, clock_name))
-                    there.append(_measure_in(other, n, seconds, clock_name))
+                workers = {"here": _Worker(REPO, n, clock_name), "there": _Worker(other, n, clock_name)}
+                bursts: dict[str, list] = {"here": [], "there": []}
+                try:
+                    for k in range(rounds):
+                        for name in ("here", "there") if k % 2 == 0 else ("there", "here"):
+                            bursts[name].append(workers[name].burst(seconds))
+                finally:
+                    for worker in workers.values():
+                        worker.close()
+                here, there = bursts["here"], bursts["there"]
                 h_step, t_step = (statistics.median(r[0] for r in rs) for rs in (here, there))
                 h_loop, t_loop = (statistics.median(r[1] for r in rs) for rs in (here, there))
                 print(f"{n:>6}  {h_step:>11.0f}  {t_step:>12.0f}  {h_step / t_step:>5.2f}x  "
                       f"{h_loop:>11.0f}  {t_loop:>12.0f}  {h_loop / t_loop:>5.2f}x")
                 rounds_ratios.append((n, [h[0] / t[0] for h, t in zip(here, there)]))
-            # Each round's two processes ran back to back: their ratio shows how far the machine's drift reaches.
+            # Each round's two bursts ran back to back: the spread of their ratios is the machine's drift.
             for n, ratios in rounds_ratios:
-                print(f"step ratio per round, {n} humans: " + " ".join(f"{r:.2f}" for r in ratios)
-                      + f" (median {statistics.median(ratios):.2f})")
+                quartiles = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
+                print(f"step ratio per round, {n} humans: median {statistics.median(ratios):.2f}, "
+                      f"quartiles {quartiles[0]:.2f}-{quartiles[2]:.2f}, range {min(ratios):.2f}-{max(ratios):.2f}")
         finally:
             subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(other)], capture_output=True)
 
@@ -131,10 +173,11 @@ def cpu_name() -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per crowd size (and round)")
+    parser.add_argument("--seconds", type=float, default=5.0,
+                        help="measuring time per crowd size (with --against: per burst)")
     parser.add_argument("--against", default=None, metavar="REV",
                         help="also measure commit REV through a git worktree, interleaved, and print the ratios")
-    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds with --against")
+    parser.add_argument("--rounds", type=int, default=20, help="bursts of each code with --against")
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="wall",
                         help="time with the wall clock or this process's CPU time (steadier on a loaded machine)")
     args = parser.parse_args()

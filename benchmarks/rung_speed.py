@@ -7,7 +7,8 @@
     python benchmarks/rung_speed.py --rungs holonomic unicycle --base holonomic --against REV --clock cpu
     python benchmarks/rung_speed.py --rungs mujoco real --scenario corridor --crowd social-force
 
-The ORCA robot drives; each round plays the same cases on every rung. Targets:
+The ORCA robot drives; each round plays the same cases on every rung, one
+step of each rung in turn (the machine's speed drifts within seconds). Targets:
 ``real`` at most 1.5x ``mujoco`` at 10 humans (issue 10); ``unicycle`` at
 most 1.5x ``holonomic`` at 5 and 10 humans (issue 26), printed on its own
 line whenever both rungs are measured.
@@ -73,6 +74,36 @@ def seconds_per_step(env, steps: int, first_seed: int, clock=time.perf_counter) 
     return spent / steps
 
 
+def interleaved_seconds_per_step(envs: dict, steps: int, first_seed: int, clock=time.perf_counter) -> dict[str, float]:
+    """``seconds_per_step`` for every env at once, one step of each in turn:
+    the machine's speed drifts within seconds, and a drift then weighs on
+    every rung alike. Each env plays its own ORCA-robot episodes from
+    ``first_seed`` on."""
+    from mjcrowd.policies import make_policy
+
+    players = {}
+    for name, env in envs.items():
+        policy = make_policy("orca")
+        obs, _ = env.reset(seed=first_seed)
+        policy.reset(np.random.default_rng(first_seed))
+        players[name] = [policy, obs, first_seed]
+    spent = dict.fromkeys(envs, 0.0)
+    for _ in range(steps):
+        for name, env in envs.items():
+            player = players[name]
+            policy, obs, seed = player
+            action = policy.act(obs)
+            start = clock()
+            obs, _, terminated, truncated, _ = env.step(action)
+            spent[name] += clock() - start
+            if terminated or truncated:
+                seed += 1
+                obs, _ = env.reset(seed=seed)
+                policy.reset(np.random.default_rng(seed))
+            player[1:] = obs, seed
+    return {name: total / steps for name, total in spent.items()}
+
+
 def measure(rungs: list[str], humans: int, rounds: int, steps: int, clock: str = "wall",
             scene: dict | None = None) -> dict[str, list[float]]:
     """Seconds per env.step of each rung, one value per interleaved round;
@@ -86,8 +117,8 @@ def measure(rungs: list[str], humans: int, rounds: int, steps: int, clock: str =
     timer = CLOCKS[clock]
     times: dict[str, list[float]] = {name: [] for name in envs}
     for round_ in range(rounds):
-        for name, env in envs.items():
-            times[name].append(seconds_per_step(env, steps, 1000 + 50 * round_, timer))
+        for name, seconds in interleaved_seconds_per_step(envs, steps, 1000 + 50 * round_, timer).items():
+            times[name].append(seconds)
     for env in envs.values():
         env.close()
     return times
