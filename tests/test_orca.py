@@ -62,3 +62,30 @@ def test_two_humans_crossing_do_not_collide():
         closest = min(closest, np.linalg.norm(pos[0] - pos[1]))
     assert closest >= 0.6 - 1e-3
     np.testing.assert_allclose(pos, goals, atol=0.05)
+
+
+@pytest.mark.parametrize("robot_visible", [False, True])
+def test_velocity_setters_are_skipped_only_where_rvo2_holds_those_velocities(robot_visible):
+    """Passing back the array a call returned (what a kinematic world does)
+    skips the humans' velocity setters and gives the same floats as setting
+    them; a copy, or the array changed in place, sets them again."""
+    n, rng = 6, np.random.default_rng(7)
+    pos, vel, goals = _random_scene(rng, n)
+    held, fresh = (OrcaCrowd(n, 0.3, 1.0, 0.3, robot_visible, OrcaConfig(), 0.25) for _ in range(2))
+    calls = []
+    position_setter, velocity_setter, pref_setter = held._solver._setters
+    held._solver._setters = (position_setter, lambda i, v: (calls.append(i), velocity_setter(i, v)), pref_setter)
+    robot_pos, robot_vel = np.array([0.5, -3.0]), np.array([0.0, 0.6])
+    held_vel, fresh_vel = vel, vel.copy()
+    for step in range(30):
+        if step == 20:  # a world that edits the velocities in place
+            held_vel[0] *= 0.5
+            fresh_vel[0] *= 0.5
+        calls.clear()
+        held_vel = held.velocities(pos, held_vel, goals, robot_pos, robot_vel)
+        fresh_vel = fresh.velocities(pos, fresh_vel.copy(), goals, robot_pos, robot_vel)
+        np.testing.assert_array_equal(held_vel, fresh_vel)
+        robot_slot = [n] if robot_visible else []
+        assert calls == (list(range(n)) + robot_slot if step in (0, 20) else robot_slot), step
+        pos = pos + held_vel * 0.25
+        robot_pos = robot_pos + robot_vel * 0.25
