@@ -174,7 +174,8 @@ class MujocoLidar:
     pillars) and the bodies' collision geoms. The floor (``FLOOR_GROUP``) is
     never scanned, and neither are the visuals: a human's lie inside its
     collision cylinder, so they never held a first hit, and skipping them
-    makes ``mj_multiRay`` 1.2-1.7x faster for the same ranges and geom ids
+    saves ``mj_multiRay`` their intersection tests (1.1-1.2x faster,
+    ``benchmarks/lidar_groups.py``) for the same ranges and geom ids
     (tests/test_perceived_env.py casts both). ``bodyexclude`` does not cover
     child bodies (the wheels), but at 0.45 m no robot geom is in the slice.
 
