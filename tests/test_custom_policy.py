@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mjcrowd.cli import main
@@ -152,3 +153,38 @@ def test_a_checkpoint_replaced_under_an_existing_out_is_refused(tmp_path, capsys
     capsys.readouterr()
     assert main(argv) == 2
     assert "identity.checkpoint_sha256" in capsys.readouterr().err
+
+
+ENSEMBLE = "mjcrowd_example_policies.selection_ensemble:SelectionEnsemble"
+
+
+def test_a_one_member_ensemble_plays_the_built_in_selection_rule(monkeypatch):
+    """The example ensemble, from mjcrowd's public pieces: with one member it
+    decides as ``sh-sacgnn`` with the selection rule; with two it plays a
+    whole episode; bad arguments are refused by name."""
+    from mjcrowd.env import CrowdNavEnv
+
+    monkeypatch.syspath_prepend(str(EXAMPLE))
+    h5, h5_unicycle = (str(CHECKPOINT_DIR / name) for name in ("sh-sacgnn_h5.pt", "sh-sacgnn_h5_unicycle.pt"))
+    env = CrowdNavEnv(n_humans=5)
+    single = make_policy(ENSEMBLE, checkpoints=[h5])
+    built_in = make_policy("sh-sacgnn", checkpoint=h5, rule="selection")
+    obs, _ = env.reset(seed=1000)
+    single.reset(np.random.default_rng(3))
+    built_in.reset(np.random.default_rng(3))
+    for _ in range(10):
+        action = single.act(obs)
+        np.testing.assert_array_equal(action, built_in.act(obs))
+        obs, *_ = env.step(action)
+    pair = make_policy(ENSEMBLE, checkpoints=[h5, h5_unicycle], combine="min")
+    obs, _ = env.reset(seed=1001)
+    pair.reset(np.random.default_rng(4))
+    for steps in range(1, 200):
+        obs, _, terminated, truncated, info = env.step(pair.act(obs))
+        if terminated or truncated:
+            break
+    assert info["event"] != "running" and steps > 5
+    with pytest.raises(ValueError, match="combine"):
+        make_policy(ENSEMBLE, checkpoints=[h5], combine="max")
+    with pytest.raises(ValueError, match="SH-SACGNN"):
+        make_policy(ENSEMBLE, checkpoints=[h5, str(CHECKPOINT_DIR / "sacgnn_h5.pt")])
