@@ -200,6 +200,36 @@ def test_the_orca_robot_reads_walls_from_the_observation():
     env.close()
 
 
+def test_the_orca_robot_rebuilds_its_polygons_only_when_the_map_changes(monkeypatch):
+    """The policy keeps the polygons of the map it last saw: the same actions
+    as building them at every decision, and a new map (another layout, or a
+    row masked out) is read again."""
+    import mjcrowd.policies.orca as orca
+
+    built = []
+    original = orca._observed_polygons
+    monkeypatch.setattr(orca, "_observed_polygons", lambda observation: built.append(1) or original(observation))
+    env = CrowdNavEnv(scenario="doorway", n_humans=5)
+    kept, fresh = make_policy("orca"), make_policy("orca")
+    decisions = 0
+    for seed in (1000, 1001):
+        observation, _ = env.reset(seed=seed)
+        for _ in range(15):
+            action = kept.act(observation)
+            np.testing.assert_array_equal(action, orca.OrcaPolicy().act(observation))
+            decisions += 1
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    assert decisions > 15
+    assert 1 <= len(built) - decisions <= 2  # a new policy per decision builds every time; `kept`, once per layout
+    masked = dict(observation, obstacles_mask=np.r_[False, observation["obstacles_mask"][1:]])
+    before = len(built)
+    np.testing.assert_array_equal(kept.act(masked), fresh.act(masked))
+    assert len(built) == before + 2
+    env.close()
+
+
 def test_episode_records_say_what_was_hit_and_old_rows_still_load():
     row = EpisodeRecord(0, 1000, "collision", 1.0, 4, 0, 0.0, 0.1, 1.0, 0, -0.4, [[0, 0]],
                         collision_with="obstacle").to_json()

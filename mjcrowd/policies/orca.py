@@ -38,12 +38,24 @@ class OrcaPolicy(Policy):
         self.config = OrcaConfig(**{**base.__dict__, "safety_space": safety_space})
         self.dt = dt
         self._solver: RvoSolver | None = None
+        self._map: tuple = (None, ())  # the last observed map's bytes and its polygons
+
+    def _polygons(self, observation) -> tuple:
+        """``_observed_polygons``, rebuilt only when the observed map changes
+        (a layout's map is the same every step: a quarter of a decision's cost)."""
+        rows = observation.get("obstacles")
+        if rows is None or not len(rows):
+            return ()
+        key = (np.asarray(rows).tobytes(), np.asarray(observation["obstacles_mask"]).tobytes())
+        if key != self._map[0]:
+            self._map = (key, _observed_polygons(observation))
+        return self._map[1]
 
     def act(self, observation):
         robot_p, robot_v, robot_r, human_p, human_v, human_r = visible_states(observation)
         v_pref = float(observation["v_pref"][0])
         n = len(human_p)
-        polygons = _observed_polygons(observation)
+        polygons = self._polygons(observation)
         if self._solver is None or self._solver.n_agents != n + 1 or self._solver.obstacles != polygons:
             radii = [robot_r, *human_r.tolist()]
             self._solver = RvoSolver(radii, [v_pref] + [1.0] * n, self.config, self.dt, polygons)
