@@ -55,30 +55,14 @@ TARGETS = {("unicycle", "holonomic"): 1.5, ("real", "mujoco"): 1.5}  # (rung, ba
 
 def seconds_per_step(env, steps: int, first_seed: int, clock=time.perf_counter) -> float:
     """Mean env.step time over ``steps`` steps of ORCA-robot episodes, by ``clock``."""
-    from mjcrowd.policies import make_policy
-
-    policy = make_policy("orca")
-    seed, spent, done = first_seed, 0.0, 0
-    obs, _ = env.reset(seed=seed)
-    policy.reset(np.random.default_rng(seed))
-    while done < steps:
-        action = policy.act(obs)
-        start = clock()
-        obs, _, terminated, truncated, _ = env.step(action)
-        spent += clock() - start
-        done += 1
-        if terminated or truncated:
-            seed += 1
-            obs, _ = env.reset(seed=seed)
-            policy.reset(np.random.default_rng(seed))
-    return spent / steps
+    return interleaved_seconds_per_step({"env": env}, steps, first_seed, clock)["env"]
 
 
 def interleaved_seconds_per_step(envs: dict, steps: int, first_seed: int, clock=time.perf_counter) -> dict[str, float]:
-    """``seconds_per_step`` for every env at once, one step of each in turn:
-    the machine's speed drifts within seconds, and a drift then weighs on
-    every rung alike. Each env plays its own ORCA-robot episodes from
-    ``first_seed`` on."""
+    """Mean env.step time of every env over ``steps`` steps of ORCA-robot
+    episodes, each env playing its own from ``first_seed`` on, one step of
+    each in turn: the machine's speed drifts within seconds, and a drift
+    then weighs on every rung alike."""
     from mjcrowd.policies import make_policy
 
     players = {}
